@@ -1,0 +1,38 @@
+# Quick start: `make demo` and `make test`. Both create .venv on first use.
+PYTHON ?= python3
+VENV ?= .venv
+TORCH_SPEC ?= torch==2.13.0
+BIN := $(VENV)/bin
+# The stamp is keyed on pyproject.toml's content, so a changed dependency list rebuilds.
+STAMP := $(VENV)/.stamp-$(shell cat pyproject.toml Makefile | cksum | cut -d' ' -f1)
+
+.PHONY: setup demo test lint typecheck bench clean
+
+setup: $(STAMP)
+
+$(STAMP): pyproject.toml
+	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	# torch first: a bare torch requirement would otherwise pull a multi-GB CUDA build.
+	$(BIN)/python -m pip install --quiet "$(TORCH_SPEC)"
+	$(BIN)/python -m pip install --quiet -e ".[dev]"
+	@rm -f $(VENV)/.stamp-*
+	@touch $@
+
+demo: setup
+	@mkdir -p out
+	$(BIN)/planner solve instances/paper-m.json -o out/paper-m.solution.json --plot out/paper-m.png
+	@echo "wrote out/paper-m.solution.json and out/paper-m.png"
+
+lint: setup
+	$(BIN)/ruff format --check planner rl tests benchmarks
+	$(BIN)/ruff check planner rl tests benchmarks
+
+typecheck: setup
+	$(BIN)/mypy
+
+test: lint typecheck
+	$(BIN)/python -m pytest -q -n 2
+
+clean:
+	rm -rf $(VENV) out .pytest_cache .mypy_cache

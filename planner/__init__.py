@@ -1,0 +1,1 @@
+"""Truck-drone delivery planner."""

@@ -1,0 +1,1 @@
+"""Multi-drone RL stage."""
