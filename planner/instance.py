@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
     from planner.geometry import FlightGeometry
+    from planner.plan import PlanData
 
 Point = tuple[float, float]
 
@@ -148,3 +149,10 @@ class Instance:
     def max_flight_km(self) -> float:
         """The longest one-way distance a drone can cover on a round trip."""
         return self.drone.max_flight_min / 60.0 * self.drone.speed_kmh / 2.0
+
+    @cached_property
+    def planning(self) -> PlanData:
+        """Arrays the planners share (travel matrix, stop jobs), built once per instance."""
+        from planner.plan import PlanData
+
+        return PlanData.build(self)
