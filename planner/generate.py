@@ -192,26 +192,18 @@ def generate(config: GeneratorConfig, seed: int) -> Instance:
     rewards = np.round(config.reward_base * coef, 2)
 
     pids = [f"p{i}" for i in range(len(pp))]
+    homes = [pids[o] if config.fixed_parking else None for o in owner.tolist()]
+    rows = zip(cust.tolist(), rewards.tolist(), homes, strict=True)
     instance = Instance(
         name=f"{config.name}-s{seed}",
         trucks=tuple(
             Truck(f"t{i}", depot, depot, config.drones_per_truck) for i in range(config.trucks)
         ),
         parking_points=tuple(
-            ParkingPoint(pid, float(x), float(y))
-            for pid, (x, y) in zip(pids, pp.tolist(), strict=True)
+            ParkingPoint(pid, x, y) for pid, (x, y) in zip(pids, pp.tolist(), strict=True)
         ),
         customers=tuple(
-            Customer(
-                f"c{k}",
-                float(x),
-                float(y),
-                float(r),
-                pids[o] if config.fixed_parking else None,
-            )
-            for k, ((x, y), r, o) in enumerate(
-                zip(cust.tolist(), rewards.tolist(), owner.tolist(), strict=True)
-            )
+            Customer(f"c{k}", x, y, r, home) for k, ((x, y), r, home) in enumerate(rows)
         ),
         obstacles=tuple(Obstacle(f"o{i}", poly) for i, poly in enumerate(polygons)),
         truck_speed_kmh=config.truck_speed_kmh,
