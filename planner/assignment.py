@@ -28,7 +28,10 @@ def assign_customers(instance: Instance) -> dict[str, str | None]:
     The value is None for a customer that no allowed parking point reaches within
     ``max_flight_min``; a validated instance has none.
     """
-    limit_km = instance.max_flight_km * (1 + 1e-12) + ENDURANCE_TOLERANCE_MIN * instance.drone.speed_kmh / 120.0
+    limit_km = (
+        instance.max_flight_km * (1 + 1e-12)
+        + ENDURANCE_TOLERANCE_MIN * instance.drone.speed_kmh / 120.0
+    )
     geo = instance.geometry
     out: dict[str, str | None] = {}
     free = [c for c in instance.customers if c.parking_point is None]

@@ -10,7 +10,9 @@ class InputError(ValueError):
     exits with status 2.
     """
 
-    def __init__(self, reason: str, *, field: str = "", id: str | None = None, file: str = "") -> None:
+    def __init__(
+        self, reason: str, *, field: str = "", id: str | None = None, file: str = ""
+    ) -> None:
         self.reason = reason
         self.field = field
         self.id = id
@@ -18,15 +20,13 @@ class InputError(ValueError):
         super().__init__(self._format())
 
     def _format(self) -> str:
-        parts = []
-        if self.file:
-            parts.append(f"{self.file}:")
+        where = []
         if self.field:
-            parts.append(f"field '{self.field}'")
+            where.append(f"field '{self.field}'")
         if self.id is not None:
-            parts.append(f"(id {self.id!r})")
-        head = " ".join(parts)
-        return f"{head}: {self.reason}" if head else self.reason
+            where.append(f"(id {self.id!r})")
+        parts = [p for p in (self.file, " ".join(where)) if p]
+        return ": ".join([*parts, self.reason])
 
     def with_file(self, file: str) -> InputError:
         """The same error, naming ``file``."""

@@ -101,7 +101,12 @@ class Evaluation:
         if timeline:
             out["delivery_min"] = dict(self.delivery_min)
             out["stops"] = [
-                {"truck": s.truck, "parking_point": s.parking_point, "arrive_min": s.arrive_min, "depart_min": s.depart_min}
+                {
+                    "truck": s.truck,
+                    "parking_point": s.parking_point,
+                    "arrive_min": s.arrive_min,
+                    "depart_min": s.depart_min,
+                }
                 for s in self.stops
             ]
         return out
@@ -177,10 +182,10 @@ def evaluate(instance: Instance, solution: Solution) -> Evaluation:
                 for i in queue.get((truck.id, pid), ()):
                     s = solution.sorties[i]
                     start = clocks.get(s.drone, arrive)
-                    delivery = start + h + flights[i] / 2.0
+                    delivered_at = start + h + flights[i] / 2.0
                     end = start + h + flights[i]
                     clocks[s.drone] = end
-                    timings.append(SortieTiming(i, start, delivery, end, flights[i]))
+                    timings.append(SortieTiming(i, start, delivered_at, end, flights[i]))
             seen.add(pid)
             depart = max([arrive, *clocks.values()])
             wait_total += depart - arrive
@@ -207,13 +212,11 @@ def evaluate(instance: Instance, solution: Solution) -> Evaluation:
             reward += c.reward * max(0.0, 1.0 - ck / horizon)
             total_delivery += ck
             delivered.append(ck)
-    total_flight = sum(f for f in flights if not math.isnan(f))
+    # fsum: exactly rounded, so the total does not depend on the order of the sorties.
+    total_flight = math.fsum(f for f in flights if not math.isnan(f))
     makespan = max(route_min.values())
     shortest = min(route_min.values())
-    if shortest > 0:
-        ratio = makespan / shortest
-    else:
-        ratio = 1.0 if makespan == 0 else math.inf
+    ratio = makespan / shortest if shortest > 0 else 1.0 if makespan == 0 else math.inf
 
     tol = instance.balance_tolerance
     if tol is not None and makespan > (1.0 + tol) * shortest + TIME_TOLERANCE_MIN:
@@ -222,11 +225,17 @@ def evaluate(instance: Instance, solution: Solution) -> Evaluation:
         chk.add(
             "balance",
             (longest, fastest),
-            f"route time {makespan:.6g} of {longest} exceeds (1 + {tol:g}) x {shortest:.6g} of {fastest}",
+            f"route time {makespan:.6g} of {longest} exceeds "
+            f"(1 + {tol:g}) x {shortest:.6g} of {fastest}",
         )
 
     w = instance.objective
-    score = w.reward * reward - w.delivery_time * total_delivery - w.makespan * makespan - w.flight_time * total_flight
+    score = (
+        w.reward * reward
+        - w.delivery_time * total_delivery
+        - w.makespan * makespan
+        - w.flight_time * total_flight
+    )
     violations = tuple(chk.items.values())
     return Evaluation(
         feasible=not violations,
@@ -249,7 +258,9 @@ def evaluate(instance: Instance, solution: Solution) -> Evaluation:
     )
 
 
-def _check_routes(instance: Instance, solution: Solution, chk: _Checker) -> dict[str, tuple[str, ...]]:
+def _check_routes(
+    instance: Instance, solution: Solution, chk: _Checker
+) -> dict[str, tuple[str, ...]]:
     """Rule 2; returns the (first) route of each known truck."""
     routes: dict[str, tuple[str, ...]] = {}
     for r in solution.routes:
@@ -266,13 +277,25 @@ def _check_routes(instance: Instance, solution: Solution, chk: _Checker) -> dict
     for tid, stops in routes.items():
         for pid in stops:
             if pid not in instance.parking_index:
-                chk.add("unknown_parking_point", (pid,), f"route of {tid!r} visits unknown parking point {pid!r}")
+                chk.add(
+                    "unknown_parking_point",
+                    (pid,),
+                    f"route of {tid!r} visits unknown parking point {pid!r}",
+                )
             visits[pid] += 1
     for p in instance.parking_points:
         if visits[p.id] == 0:
-            chk.add("parking_point_not_visited", (p.id,), f"parking point {p.id!r} is not a stop of any truck")
+            chk.add(
+                "parking_point_not_visited",
+                (p.id,),
+                f"parking point {p.id!r} is not a stop of any truck",
+            )
         elif visits[p.id] > 1:
-            chk.add("parking_point_visited_twice", (p.id,), f"parking point {p.id!r} is a stop {visits[p.id]} times")
+            chk.add(
+                "parking_point_visited_twice",
+                (p.id,),
+                f"parking point {p.id!r} is a stop {visits[p.id]} times",
+            )
     return routes
 
 
@@ -293,29 +316,47 @@ def _check_sorties(
             continue
         customer = instance.customers[instance.customer_index[s.customer]]
         if s.truck not in instance.truck_index:
-            chk.add("unknown_truck", (s.truck,), f"sortie to {s.customer!r} from unknown truck {s.truck!r}")
+            chk.add(
+                "unknown_truck",
+                (s.truck,),
+                f"sortie to {s.customer!r} from unknown truck {s.truck!r}",
+            )
             continue
         if s.parking_point not in instance.parking_index:
-            chk.add("unknown_parking_point", (s.parking_point,), f"sortie to {s.customer!r} from unknown parking point")
+            chk.add(
+                "unknown_parking_point",
+                (s.parking_point,),
+                f"sortie to {s.customer!r} from unknown parking point",
+            )
             continue
         if s.parking_point not in routes.get(s.truck, ()):
             chk.add(
                 "sortie_off_route",
                 (s.customer, s.truck, s.parking_point),
-                f"sortie to {s.customer!r} leaves from {s.parking_point!r}, not a stop of {s.truck!r}",
+                f"sortie to {s.customer!r} leaves from {s.parking_point!r}, "
+                f"not a stop of {s.truck!r}",
             )
         drones = instance.trucks[instance.truck_index[s.truck]].drones
         if not 0 <= s.drone < drones:
-            chk.add("bad_drone", (s.customer, s.truck), f"drone {s.drone} of {s.truck!r} (it has {drones})")
+            chk.add(
+                "bad_drone",
+                (s.customer, s.truck),
+                f"drone {s.drone} of {s.truck!r} (it has {drones})",
+            )
         if customer.parking_point is not None and customer.parking_point != s.parking_point:
             chk.add(
                 "wrong_parking_point",
                 (s.customer, s.parking_point),
-                f"{s.customer!r} must be served from {customer.parking_point!r}, not {s.parking_point!r}",
+                f"{s.customer!r} must be served from {customer.parking_point!r}, "
+                f"not {s.parking_point!r}",
             )
         shortest = instance.shortest_flight_min(s.parking_point, s.customer)
         if not flight >= shortest - eps:
-            chk.add("too_fast", (s.customer,), f"flight {flight:.6g} min is shorter than the shortest {shortest:.6g}")
+            chk.add(
+                "too_fast",
+                (s.customer,),
+                f"flight {flight:.6g} min is shorter than the shortest {shortest:.6g}",
+            )
         if not flight <= instance.drone.max_flight_min + eps:
             chk.add(
                 "endurance",

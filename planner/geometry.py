@@ -88,7 +88,9 @@ class FlightGeometry:
         if not self._polygons or len(path) < 2:
             return None
         if self._shrunk is None:
-            self._shrunk = [p.buffer(-PATH_TOLERANCE_KM, join_style="mitre") for p in self._polygons]
+            self._shrunk = [
+                p.buffer(-PATH_TOLERANCE_KM, join_style="mitre") for p in self._polygons
+            ]
         line = LineString(path)
         for i, poly in enumerate(self._shrunk):
             if not poly.is_empty and poly.intersects(line):

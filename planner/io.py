@@ -83,7 +83,9 @@ class _Reader:
         value = self.raw(key)
         if not isinstance(value, str) or not value:
             raise InputError(
-                f"must be a non-empty string, got {_kind(value)}", field=self._field(key), id=self.id
+                f"must be a non-empty string, got {_kind(value)}",
+                field=self._field(key),
+                id=self.id,
             )
         return value
 
@@ -109,7 +111,9 @@ class _Reader:
                     f"must be an integer, got {_kind(value)}", field=self._field(key), id=self.id
                 )
         if minimum is not None and value < minimum:
-            raise InputError(f"must be >= {minimum}, got {value}", field=self._field(key), id=self.id)
+            raise InputError(
+                f"must be >= {minimum}, got {value}", field=self._field(key), id=self.id
+            )
         return int(value)
 
     def point(self, key: str) -> Point:
@@ -120,7 +124,9 @@ class _Reader:
             return []
         value = self.raw(key)
         if not isinstance(value, list):
-            raise InputError(f"must be a list, got {_kind(value)}", field=self._field(key), id=self.id)
+            raise InputError(
+                f"must be a list, got {_kind(value)}", field=self._field(key), id=self.id
+            )
         return value
 
 
@@ -133,6 +139,8 @@ def _kind(value: Any) -> str:
         return f"string {value!r}"
     if isinstance(value, (int, float)):
         return f"number {value!r}"
+    if isinstance(value, list):
+        return f"a list of {len(value)}"
     return type(value).__name__.replace("dict", "object")
 
 
@@ -194,7 +202,9 @@ def _parse_instance(data: Any) -> Instance:
     top.only(_INSTANCE_FIELDS)
     version = top.integer("schema_version")
     if version != SCHEMA_VERSION:
-        raise InputError(f"unsupported schema version {version} (expected 1)", field="schema_version")
+        raise InputError(
+            f"unsupported schema version {version} (expected 1)", field="schema_version"
+        )
     name = top.string("name")
 
     trucks = []
@@ -229,8 +239,14 @@ def _parse_instance(data: Any) -> Instance:
         cid = _item_id(item, where)
         r = _Reader(item, where, cid)
         r.only({"id", "x", "y", "reward", "parking_point"})
-        pp = r.string("parking_point") if r.has("parking_point") and r.raw("parking_point") is not None else None
-        customers.append(Customer(cid, r.number("x"), r.number("y"), r.number("reward", 10.0, minimum=0.0), pp))
+        pp = (
+            r.string("parking_point")
+            if r.has("parking_point") and r.raw("parking_point") is not None
+            else None
+        )
+        customers.append(
+            Customer(cid, r.number("x"), r.number("y"), r.number("reward", 10.0, minimum=0.0), pp)
+        )
 
     obstacles = []
     for i, item in enumerate(top.items("obstacles", default_empty=True)):
@@ -323,15 +339,12 @@ def read_json(path: str | os.PathLike[str]) -> Any:
     except OSError as err:
         raise InputError(f"cannot read file: {err.strerror}", file=name) from None
     try:
-        return json.loads(text, parse_constant=_reject_constant)
-    except InputError as err:
-        raise err.with_file(name) from None
+        # NaN and Infinity parse here and are rejected with their field by _number.
+        return json.loads(text)
     except json.JSONDecodeError as err:
-        raise InputError(f"invalid JSON at line {err.lineno} column {err.colno}: {err.msg}", file=name) from None
-
-
-def _reject_constant(name: str) -> float:
-    raise InputError(f"non-finite number {name} is not allowed")
+        raise InputError(
+            f"invalid JSON at line {err.lineno} column {err.colno}: {err.msg}", file=name
+        ) from None
 
 
 def load_instance(path: str | os.PathLike[str], *, require_reachable: bool = True) -> Instance:
@@ -361,7 +374,9 @@ def _parse_solution(data: Any) -> Solution:
     top = _Reader(data, "")
     version = top.integer("schema_version") if top.has("schema_version") else SCHEMA_VERSION
     if version != SCHEMA_VERSION:
-        raise InputError(f"unsupported schema version {version} (expected 1)", field="schema_version")
+        raise InputError(
+            f"unsupported schema version {version} (expected 1)", field="schema_version"
+        )
     routes = []
     for i, item in enumerate(top.items("routes")):
         r = _Reader(item, f"routes[{i}]")
@@ -370,7 +385,11 @@ def _parse_solution(data: Any) -> Solution:
         stops = r.items("stops")
         for j, s in enumerate(stops):
             if not isinstance(s, str):
-                raise InputError(f"must be a parking point id, got {_kind(s)}", field=f"routes[{i}].stops[{j}]", id=truck)
+                raise InputError(
+                    f"must be a parking point id, got {_kind(s)}",
+                    field=f"routes[{i}].stops[{j}]",
+                    id=truck,
+                )
         routes.append(Route(truck, tuple(stops)))
     sorties = []
     for i, item in enumerate(top.items("sorties")):
@@ -378,10 +397,16 @@ def _parse_solution(data: Any) -> Solution:
         r = _Reader(item, where)
         customer = r.string("customer")
         r = _Reader(item, where, customer)
-        flight = r.number("flight_min", minimum=0.0) if r.has("flight_min") and r.raw("flight_min") is not None else None
+        flight = (
+            r.number("flight_min", minimum=0.0)
+            if r.has("flight_min") and r.raw("flight_min") is not None
+            else None
+        )
         path = None
         if r.has("path") and r.raw("path") is not None:
-            path = tuple(_point(v, f"{where}.path[{j}]", customer) for j, v in enumerate(r.items("path")))
+            path = tuple(
+                _point(v, f"{where}.path[{j}]", customer) for j, v in enumerate(r.items("path"))
+            )
         sorties.append(
             Sortie(
                 truck=r.string("truck"),
@@ -452,6 +477,10 @@ def write_text_atomic(path: str | os.PathLike[str], text: str | bytes) -> None:
     try:
         with os.fdopen(fd, "wb") as fh:
             fh.write(text.encode("utf-8") if isinstance(text, str) else text)
+        # mkstemp creates 0600 files; give the result the usual umask-based mode.
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
         os.replace(tmp, target)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)

@@ -9,6 +9,7 @@ each stop's jobs; :func:`build_solution` turns routes and schedules into a
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -74,7 +75,9 @@ class PlanData:
         ends = np.array([t.end for t in instance.trucks], dtype=float)
         k = instance.road_factor / instance.truck_speed_kmh * 60.0
         travel = k * np.hypot(pp[:, None, 0] - pp[None, :, 0], pp[:, None, 1] - pp[None, :, 1])
-        from_start = k * np.hypot(starts[:, None, 0] - pp[None, :, 0], starts[:, None, 1] - pp[None, :, 1])
+        from_start = k * np.hypot(
+            starts[:, None, 0] - pp[None, :, 0], starts[:, None, 1] - pp[None, :, 1]
+        )
         to_end = k * np.hypot(ends[:, None, 0] - pp[None, :, 0], ends[:, None, 1] - pp[None, :, 1])
         start_end = k * np.hypot(*(starts - ends).T)
         stop_of = assign_customers(instance)
@@ -86,7 +89,9 @@ class PlanData:
         stops = []
         for pi, cs in enumerate(members):
             pid = instance.parking_points[pi].id
-            flights = np.array([instance.shortest_flight_min(pid, instance.customers[c].id) for c in cs])
+            flights = np.array(
+                [instance.shortest_flight_min(pid, instance.customers[c].id) for c in cs]
+            )
             rewards = np.array([instance.customers[c].reward for c in cs])
             stops.append(StopJobs(tuple(cs), flights.reshape(-1), rewards.reshape(-1)))
         drones = np.array([t.drones for t in instance.trucks], dtype=int)
@@ -113,8 +118,10 @@ class PlanData:
         if hit is None:
             stop = self.stops[p]
             h = self.instance.drone.handling_min
-            queues = lpt_schedule(stop.flight_min + h, key[0], self.job_weights(p))
-            duration, offsets = schedule_times(stop.flight_min, h, queues)
+            queues = lpt_schedule(
+                (stop.flight_min + h).tolist(), key[0], self.job_weights(p).tolist()
+            )
+            duration, offsets = schedule_times(stop.flight_min.tolist(), h, queues)
             hit = (queues, duration, offsets)
             self._schedules[key] = hit
         return hit
@@ -124,7 +131,7 @@ class PlanData:
         if not route:
             return float(self.start_end[truck])
         t = float(self.from_start[truck, route[0]])
-        for a, b in zip(route, route[1:], strict=False):
+        for a, b in itertools.pairwise(route):
             t += self.default_schedule(truck, a)[1] + float(self.travel[a, b])
         return t + self.default_schedule(truck, route[-1])[1] + float(self.to_end[truck, route[-1]])
 
@@ -191,5 +198,10 @@ def plan_objective(data: PlanData, routes: Routes) -> tuple[float, bool]:
     makespan = max(times)
     tol = inst.balance_tolerance
     balanced = tol is None or makespan <= (1.0 + tol) * min(times) + 1e-6
-    score = w.reward * reward - w.delivery_time * delivery - w.makespan * makespan - w.flight_time * flight
+    score = (
+        w.reward * reward
+        - w.delivery_time * delivery
+        - w.makespan * makespan
+        - w.flight_time * flight
+    )
     return score, balanced

@@ -6,7 +6,7 @@ import math
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from enum import Enum
+from enum import StrEnum
 from typing import Any
 
 from planner.evaluate import Evaluation, evaluate
@@ -14,7 +14,7 @@ from planner.instance import Instance
 from planner.solution import Solution
 
 
-class Status(str, Enum):
+class Status(StrEnum):
     """Outcome of a solve.
 
     ``OPTIMAL``: feasible and proven optimal. ``FEASIBLE``: feasible, not proven.

@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 
 from shapely import LinearRing, Polygon
 
 from planner.errors import InputError
-from planner.instance import Instance
+from planner.instance import Customer, Instance, ParkingPoint
 
 
 def _unique(ids: Iterable[str], field: str) -> None:
@@ -44,14 +44,20 @@ def validate_instance(instance: Instance, *, require_reachable: bool = True) -> 
     for i, o in enumerate(instance.obstacles):
         where = f"obstacles[{i}].polygon"
         if len(o.polygon) < 3:
-            raise InputError(f"a polygon needs at least 3 vertices, got {len(o.polygon)}", field=where, id=o.id)
+            raise InputError(
+                f"a polygon needs at least 3 vertices, got {len(o.polygon)}", field=where, id=o.id
+            )
         ring = LinearRing(o.polygon)
         if not ring.is_simple or Polygon(o.polygon).area <= 0:
             raise InputError("polygon is self-intersecting or degenerate", field=where, id=o.id)
 
     geo = instance.geometry
     if instance.obstacles:
-        for kind, items in (("parking_points", instance.parking_points), ("customers", instance.customers)):
+        located: tuple[tuple[str, Sequence[ParkingPoint | Customer]], ...] = (
+            ("parking_points", instance.parking_points),
+            ("customers", instance.customers),
+        )
+        for kind, items in located:
             for i, item in enumerate(items):
                 hit = geo.containing_obstacle(item.xy)
                 if hit is not None:
@@ -69,7 +75,9 @@ def validate_instance(instance: Instance, *, require_reachable: bool = True) -> 
             if stops[c.id] is None:
                 where = f"customers[{i}].parking_point" if c.parking_point else f"customers[{i}]"
                 what = (
-                    f"parking point {c.parking_point!r} is" if c.parking_point else "no parking point is"
+                    f"parking point {c.parking_point!r} is not"
+                    if c.parking_point
+                    else "no parking point is"
                 )
                 raise InputError(
                     f"{what} within drone range (round trip > max_flight_min "

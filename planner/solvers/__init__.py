@@ -61,7 +61,9 @@ def solve(
         For an unknown method or a non-positive time limit.
     """
     if method not in SOLVERS:
-        raise InputError(f"unknown method (choose from {', '.join(sorted(SOLVERS))})", field="method", id=method)
+        raise InputError(
+            f"unknown method (choose from {', '.join(sorted(SOLVERS))})", field="method", id=method
+        )
     if not time_limit > 0:
         raise InputError(f"must be > 0, got {time_limit}", field="time_limit")
     return SOLVERS[method](instance, time_limit=time_limit, seed=seed, params=dict(params or {}))

@@ -28,7 +28,11 @@ SWEEP_STARTS = 12
 
 
 def solve_greedy(
-    instance: Instance, *, time_limit: float = 10.0, seed: int = 0, params: Mapping[str, Any] | None = None
+    instance: Instance,
+    *,
+    time_limit: float = 10.0,
+    seed: int = 0,
+    params: Mapping[str, Any] | None = None,
 ) -> SolveResult:
     """Greedy plan; deterministic for a seed. ``params['sweep_starts']`` overrides 12."""
     started = time.perf_counter()
@@ -46,13 +50,20 @@ def solve_greedy(
     assert best is not None
     (_, score), routes = best
     solution = build_solution(data, routes, method="greedy")
-    return make_result(instance, solution, method="greedy", seed=seed, started=started, claimed_score=score)
+    return make_result(
+        instance, solution, method="greedy", seed=seed, started=started, claimed_score=score
+    )
 
 
 def _candidates(data: PlanData, starts: int, seed: int) -> list[list[list[int]]]:
     n = data.n_parking
     if n == 0 or data.n_trucks == 1:
-        return [[nearest_neighbour(data, v, list(range(n))) if v == 0 else [] for v in range(data.n_trucks)]]
+        return [
+            [
+                nearest_neighbour(data, v, list(range(n))) if v == 0 else []
+                for v in range(data.n_trucks)
+            ]
+        ]
     pp = np.array([p.xy for p in data.instance.parking_points])
     centre = np.mean([t.start for t in data.instance.trucks], axis=0)
     angle = np.arctan2(pp[:, 1] - centre[1], pp[:, 0] - centre[0])
@@ -98,7 +109,9 @@ def nearest_neighbour(data: PlanData, truck: int, stops: list[int]) -> list[int]
     return route
 
 
-def repair_balance(data: PlanData, routes: list[list[int]], max_moves: int | None = None) -> list[list[int]]:
+def repair_balance(
+    data: PlanData, routes: list[list[int]], max_moves: int | None = None
+) -> list[list[int]]:
     """Move stops from the longest to the shortest route while that narrows the gap."""
     tol = data.instance.balance_tolerance
     routes = [list(r) for r in routes]
@@ -139,7 +152,11 @@ def _best_move(
         old = np.where(
             prev < 0,
             np.where(nxt < 0, data.start_end[short], data.from_start[short, np.maximum(nxt, 0)]),
-            np.where(nxt < 0, data.to_end[short, np.maximum(prev, 0)], data.travel[np.maximum(prev, 0), np.maximum(nxt, 0)]),
+            np.where(
+                nxt < 0,
+                data.to_end[short, np.maximum(prev, 0)],
+                data.travel[np.maximum(prev, 0), np.maximum(nxt, 0)],
+            ),
         )
         added = before + dur + after - old
         pos = int(np.argmin(added))

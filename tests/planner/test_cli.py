@@ -1,0 +1,127 @@
+"""CLI smoke tests through subprocess: exit codes, outputs, one-line errors."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from tests.conftest import DATA, ROOT, SPEC_EXAMPLES
+
+PLANNER = [sys.executable, "-m", "planner.cli"]
+
+
+def run(*args: str | Path) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [*PLANNER, *map(str, args)], capture_output=True, text=True, cwd=ROOT, timeout=300
+    )
+
+
+def test_solve_then_evaluate_json(tmp_path: Path):
+    out = tmp_path / "s.json"
+    png = tmp_path / "s.png"
+    res = run("solve", ROOT / "instances/paper-m.json", "-m", "greedy", "-o", out, "--plot", png)
+    assert res.returncode == 0, res.stderr
+    assert "FEASIBLE" in res.stdout
+    assert png.stat().st_size > 1000
+    ev = run("evaluate", ROOT / "instances/paper-m.json", out, "--json")
+    assert ev.returncode == 0, ev.stderr
+    metrics = json.loads(ev.stdout)
+    assert metrics["feasible"] is True
+    saved = json.loads(out.read_text())
+    assert saved["metrics"]["score"] == metrics["score"]
+    for key in (
+        "score",
+        "total_reward",
+        "mean_delivery_min",
+        "makespan_min",
+        "route_min",
+        "balance_ratio",
+        "total_flight_min",
+        "truck_travel_min",
+        "truck_wait_min",
+        "served",
+        "violations",
+    ):
+        assert key in metrics
+
+
+def test_same_seed_same_file(tmp_path: Path):
+    a, b = tmp_path / "a.json", tmp_path / "b.json"
+    for path in (a, b):
+        assert (
+            run(
+                "solve", ROOT / "instances/paper-s.json", "-m", "greedy", "--seed", "4", "-o", path
+            ).returncode
+            == 0
+        )
+    strip = [json.loads(p.read_text()) for p in (a, b)]
+    for s in strip:
+        s.pop("runtime_s")
+    assert strip[0] == strip[1]
+
+
+@pytest.mark.parametrize(
+    "name", ["unknown_field", "duplicate_id", "point_inside_obstacle", "nan_coordinate"]
+)
+def test_bad_instance_exits_2_with_one_line(name):
+    path = DATA / "invalid" / f"{name}.json"
+    res = run("validate", path)
+    assert res.returncode == 2
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and str(path) in lines[0]
+    assert "Traceback" not in res.stderr
+    assert run("solve", path, "-m", "greedy").returncode == 2
+
+
+def test_every_invalid_file_exits_2():
+    for path in sorted((DATA / "invalid").glob("*.json")):
+        res = run("validate", path)
+        assert res.returncode == 2, path
+        assert "Traceback" not in res.stderr
+
+
+def test_bad_arguments_exit_2():
+    assert run("solve", ROOT / "instances/tiny.json", "-m", "nope").returncode == 2
+    assert run("solve", ROOT / "instances/tiny.json", "--time-limit", "0").returncode == 2
+    assert run("solve").returncode == 2
+    assert run("evaluate", ROOT / "instances/tiny.json", ROOT / "missing.json").returncode == 2
+
+
+def test_infeasible_solution_evaluates_with_exit_3():
+    res = run(
+        "evaluate",
+        SPEC_EXAMPLES / "example.instance.json",
+        SPEC_EXAMPLES / "example.bad-path.solution.json",
+        "--json",
+    )
+    assert res.returncode == 3
+    assert json.loads(res.stdout)["violations"] == [["bad_path", "c0"]]
+
+
+def test_generate_matches_bundled_instance(tmp_path: Path):
+    out = tmp_path / "paper-s.json"
+    res = run("generate", "--preset", "paper-s", "--seed", "1", "-o", out)
+    assert res.returncode == 0, res.stderr
+    assert out.read_bytes() == (ROOT / "instances/paper-s.json").read_bytes()
+    knobs = run(
+        "generate",
+        "--preset",
+        "paper-s",
+        "--seed",
+        "2",
+        "--trucks",
+        "3",
+        "--customers-per-stop",
+        "1",
+        "2",
+        "-o",
+        out,
+    )
+    assert knobs.returncode == 0, knobs.stderr
+    data = json.loads(out.read_text())
+    assert len(data["trucks"]) == 3
+    assert run("generate", "--preset", "paper-xl", "-o", out).returncode == 2
