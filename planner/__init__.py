@@ -1,1 +1,53 @@
-"""Truck-drone delivery planner."""
+"""Truck–drone last-mile delivery planner.
+
+The library API::
+
+    from planner import load_instance, solve, evaluate, compare
+
+    instance = load_instance("instances/paper-m.json")
+    result = solve(instance, "greedy", time_limit=10, seed=0)
+    print(result.status, result.score)          # scored by the evaluator
+    print(evaluate(instance, result.solution).to_dict())
+
+Solvers live in :data:`planner.solvers.SOLVERS`; scores come only from
+:func:`planner.evaluate.evaluate`.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from planner.errors import InputError
+from planner.evaluate import Evaluation, evaluate
+from planner.instance import Instance
+from planner.io import load_instance, load_solution, save_solution
+from planner.result import SolveResult, Status
+from planner.solution import Route, Solution, Sortie
+from planner.solvers import SOLVERS, solve
+
+__all__ = [
+    "SOLVERS",
+    "Evaluation",
+    "InputError",
+    "Instance",
+    "Route",
+    "Solution",
+    "SolveResult",
+    "Sortie",
+    "Status",
+    "compare",
+    "evaluate",
+    "load_instance",
+    "load_solution",
+    "save_solution",
+    "solve",
+]
+
+
+def __getattr__(name: str) -> Any:
+    # compare pulls in plotting and reporting; load it only when asked for.
+    if name == "compare":
+        from planner.compare import compare
+
+        return compare
+    raise AttributeError(f"module 'planner' has no attribute {name!r}")
