@@ -1,0 +1,330 @@
+"""Run every method on every instance with the same budget and seeds, and report.
+
+Jobs are ``instance x method x seed``. They run in this process (``workers=1``), in a
+:mod:`multiprocessing` pool of ``forkserver`` (or ``spawn``) workers, or through
+``ray.util.multiprocessing.Pool`` when a Ray address is given. Only the parent
+process writes ``results.csv``: each finished row is appended and flushed at once, so
+a batch that is interrupted resumes where it stopped: rows already present (same
+instance hash, method, seed and time limit, without an error) are not recomputed.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import multiprocessing
+import os
+import re
+import sys
+import time
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from dataclasses import dataclass, field, replace
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+from planner.compare.rows import RowLog, csv_text, error_row, read_rows, result_row, row_key
+from planner.io import write_json_atomic, write_text_atomic
+
+#: Methods a comparison runs when none are named.
+DEFAULT_METHODS = ("greedy", "heuristic", "mip", "mcts", "hybrid")
+
+
+@dataclass(frozen=True)
+class Job:
+    """One solve: an instance file, a method, a seed and the shared time limit."""
+
+    instance_file: str
+    sha256: str
+    method: str
+    seed: int
+    time_limit: float
+    out_dir: str
+    params: Mapping[str, Any] = field(default_factory=dict)
+    limit_threads: bool = False
+
+    @property
+    def key(self) -> tuple[str, str, int, float]:
+        return (self.sha256, self.method, self.seed, float(self.time_limit))
+
+
+@dataclass
+class Comparison:
+    """The outcome of :func:`compare`.
+
+    Attributes
+    ----------
+    out_dir
+        Where everything was written.
+    rows
+        One row per job of this comparison (reused or computed), see
+        :mod:`planner.compare.rows`.
+    computed, reused
+        How many jobs ran now and how many were taken from an earlier run.
+    files
+        The written files by role (``csv``, ``json``, ``markdown``, ``html``).
+    """
+
+    out_dir: Path
+    rows: list[dict[str, Any]]
+    computed: int
+    reused: int
+    files: dict[str, Path] = field(default_factory=dict)
+
+    def scores(self) -> dict[tuple[str, str], list[float]]:
+        """Scores per ``(instance, method)`` over seeds."""
+        out: dict[tuple[str, str], list[float]] = {}
+        for r in self.rows:
+            if r.get("score") is not None:
+                out.setdefault((r["instance"], r["method"]), []).append(float(r["score"]))
+        return out
+
+
+def file_sha256(path: str | os.PathLike[str]) -> str:
+    """SHA-256 of a file's bytes."""
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def solution_name(instance: str, method: str, seed: int, time_limit: float) -> str:
+    """File name (under ``solutions/``) of one job's plan."""
+    safe = re.sub(r"[^A-Za-z0-9_.-]+", "_", instance)
+    return f"{safe}__{method}__s{seed}__t{time_limit:g}.json"
+
+
+@lru_cache(maxsize=16)
+def _instance(path: str, sha256: str) -> Any:
+    from planner.io import load_instance
+
+    return load_instance(path)
+
+
+def init_worker() -> None:
+    """Pool initializer: one BLAS/torch thread per worker (torch itself loads lazily)."""
+    for var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
+        os.environ[var] = "1"
+    _limit_torch()
+
+
+def _limit_torch() -> None:
+    torch = sys.modules.get("torch")
+    if torch is not None:
+        torch.set_num_threads(1)
+
+
+def run_job(job: Job) -> dict[str, Any]:
+    """Solve one job, save its plan under ``solutions/`` and return its row."""
+    from planner.io import save_solution
+    from planner.solvers import solve
+
+    if job.limit_threads and job.method == "hybrid":
+        import torch  # imported here, in the worker, only when the method needs it
+
+        torch.set_num_threads(1)
+    name = Path(job.instance_file).stem
+    try:
+        instance = _instance(job.instance_file, job.sha256)
+        name = instance.name
+        result = solve(
+            instance, job.method, time_limit=job.time_limit, seed=job.seed, params=job.params
+        )
+    except Exception as err:
+        return error_row(
+            instance=name,
+            instance_file=job.instance_file,
+            sha256=job.sha256,
+            method=job.method,
+            seed=job.seed,
+            time_limit=job.time_limit,
+            error=f"{type(err).__name__}: {err}",
+        )
+    finally:
+        if job.limit_threads:
+            _limit_torch()
+    name = solution_name(instance.name, job.method, job.seed, job.time_limit)
+    solution = result.solution
+    extra = dict(solution.extra) | {
+        "metrics": result.evaluation.to_dict(),
+        "status": result.status.value,
+        "runtime_s": result.runtime_s,
+    }
+    save_solution(replace(solution, extra=extra), Path(job.out_dir) / "solutions" / name)
+    return result_row(
+        result,
+        instance_file=job.instance_file,
+        sha256=job.sha256,
+        time_limit=job.time_limit,
+        solution=f"solutions/{name}",
+    )
+
+
+def _execute(
+    jobs: Sequence[Job], workers: int, ray_address: str | None
+) -> Iterator[dict[str, Any]]:
+    """Rows of ``jobs`` as they finish, in-process, in a process pool or through Ray."""
+    if not jobs:
+        return
+    if ray_address is None and workers <= 1:
+        for job in jobs:
+            yield run_job(job)
+        return
+    pool: Any
+    if ray_address is not None:
+        from ray.util.multiprocessing import Pool as RayPool
+
+        pool = RayPool(processes=max(1, workers), initializer=init_worker, ray_address=ray_address)
+    else:
+        methods = multiprocessing.get_all_start_methods()
+        ctx = multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
+        pool = ctx.Pool(processes=workers, initializer=init_worker, maxtasksperchild=8)
+    try:
+        yield from pool.imap_unordered(run_job, jobs)
+    finally:
+        pool.terminate()
+        pool.join()
+
+
+def compare(
+    instances: Sequence[str | os.PathLike[str]],
+    methods: Sequence[str] = DEFAULT_METHODS,
+    *,
+    time_limit: float = 10.0,
+    seeds: int = 1,
+    workers: int = 1,
+    out_dir: str | os.PathLike[str],
+    ray_address: str | None = None,
+    params: Mapping[str, Mapping[str, Any]] | None = None,
+    report: bool = True,
+    progress: bool = True,
+) -> Comparison:
+    """Run ``methods`` on ``instances`` with ``seeds`` seeds each and write the reports.
+
+    Parameters
+    ----------
+    instances
+        Instance files.
+    methods
+        Registered method names (:data:`planner.solvers.SOLVERS`).
+    time_limit
+        Seconds per solve; every method gets the same.
+    seeds
+        Seeds ``0 .. seeds-1`` for every instance and method.
+    workers
+        Parallel worker processes (1: run in this process).
+    out_dir
+        Output folder; rows already in its ``results.csv`` are reused.
+    ray_address
+        Run the jobs on this Ray cluster (``"auto"``, ``"local"``, ``"ray://host:port"``).
+    params
+        Per-method solver parameters.
+    report, progress
+        Write ``report.md``/``report.html`` and show a rich progress bar.
+
+    Returns
+    -------
+    Comparison
+        The rows of this comparison and the written files.
+    """
+    from planner.solvers import SOLVERS
+
+    unknown = [m for m in methods if m not in SOLVERS]
+    if unknown:
+        from planner.errors import InputError
+
+        raise InputError(
+            f"unknown method (choose from {', '.join(sorted(SOLVERS))})",
+            field="methods",
+            id=unknown[0],
+        )
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    jobs = [
+        Job(
+            str(path),
+            file_sha256(path),
+            m,
+            seed,
+            float(time_limit),
+            str(out),
+            dict((params or {}).get(m, {})),
+            limit_threads=workers > 1 or ray_address is not None,
+        )
+        for path in instances
+        for m in methods
+        for seed in range(seeds)
+    ]
+    csv_path = out / "results.csv"
+    done = {row_key(r): r for r in read_rows(csv_path) if not r.get("error")}
+    todo = [j for j in jobs if j.key not in done]
+    log = RowLog(csv_path)
+    fresh: dict[tuple[str, str, int, float], dict[str, Any]] = {}
+    started = time.perf_counter()
+    try:
+        with _progress(progress, len(todo)) as advance:
+            for row in _execute(todo, workers, ray_address):
+                log.append(row)
+                fresh[row_key(row)] = row
+                advance(f"{row['instance']} {row['method']} s{row['seed']}")
+    finally:
+        log.close()
+    every = {row_key(r): r for r in read_rows(csv_path)}  # last row per job wins
+    write_text_atomic(csv_path, csv_text(every.values()))
+    rows = [every[j.key] for j in jobs if j.key in every]
+    comparison = Comparison(out, rows, computed=len(fresh), reused=len(jobs) - len(todo))
+    comparison.files["csv"] = csv_path
+    meta = {
+        "time_limit": time_limit,
+        "seeds": seeds,
+        "workers": workers,
+        "ray_address": ray_address,
+        "methods": list(methods),
+        "instances": [str(p) for p in instances],
+        "computed": comparison.computed,
+        "reused": comparison.reused,
+        "wall_s": time.perf_counter() - started,
+    }
+    write_json_atomic(out / "results.json", {"meta": meta, "rows": rows})
+    comparison.files["json"] = out / "results.json"
+    if report:
+        from planner.compare.report import write_reports
+
+        comparison.files.update(write_reports(comparison, meta))
+    return comparison
+
+
+class _progress:
+    """A rich progress bar over ``total`` jobs (a no-op when disabled)."""
+
+    def __init__(self, enabled: bool, total: int) -> None:
+        self.enabled = enabled and total > 0
+        self.total = total
+        self._bar: Any = None
+
+    def __enter__(self) -> Callable[[str], None]:
+        if not self.enabled:
+            return lambda _label: None
+        from rich.progress import (
+            BarColumn,
+            MofNCompleteColumn,
+            Progress,
+            TextColumn,
+            TimeElapsedColumn,
+        )
+
+        self._bar = Progress(
+            TextColumn("[bold]compare[/]"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            TimeElapsedColumn(),
+            TextColumn("{task.description}"),
+            transient=False,
+        )
+        self._bar.start()
+        task = self._bar.add_task("", total=self.total)
+
+        def advance(label: str) -> None:
+            self._bar.update(task, advance=1, description=label)
+
+        return advance
+
+    def __exit__(self, *exc: object) -> None:
+        if self._bar is not None:
+            self._bar.stop()
