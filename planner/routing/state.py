@@ -189,5 +189,7 @@ class RouteState:
             self.routes[v] = RouteCache(self, v, stops)
 
     def set_routes(self, routes: Sequence[Sequence[int]]) -> None:
-        """Replace the whole plan."""
-        self.routes = [RouteCache(self, v, list(r)) for v, r in enumerate(routes)]
+        """Replace the whole plan (routes equal to the current ones are kept)."""
+        for v, r in enumerate(routes):
+            if self.routes[v].stops != list(r):
+                self.routes[v] = RouteCache(self, v, list(r))
