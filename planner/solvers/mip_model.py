@@ -1,0 +1,369 @@
+"""The CP-SAT model behind :mod:`planner.solvers.mip`: candidates, variables, error bound.
+
+Times are integer ticks (``scale`` ticks per minute) and the objective is scaled by an
+integer ``k`` so that every coefficient is an integer: ``score ~= J / (k * scale)``.
+``eps`` bounds ``|J / (k * scale) - score|`` over all plans (``docs/mip.md``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from fractions import Fraction
+
+import numpy as np
+from ortools.sat.python import cp_model
+
+from planner.plan import PlanData
+from planner.scheduling import Queues, StopSchedule, candidate_schedules, make_schedule
+
+#: Largest objective magnitude aimed for (well inside doubles' exact integers).
+OBJECTIVE_LIMIT = 2.0**52
+#: Finest time scale used: ticks per minute.
+MAX_SCALE = 1e6
+
+
+@dataclass(frozen=True)
+class Candidates:
+    """Schedules per (drone count, parking point) and the greedy's LPT one among them."""
+
+    by_stop: dict[tuple[int, int], list[StopSchedule]]
+    default_index: dict[tuple[int, int], int]
+    drones: tuple[int, ...]
+    exact: bool
+    arrive_hi: float
+    route_hi: float
+
+    def of(self, truck: int, p: int) -> list[StopSchedule]:
+        return self.by_stop[(self.drones[truck], p)]
+
+
+@dataclass(frozen=True)
+class Plan:
+    """Routes (parking-point indices per truck) and each stop's candidate index."""
+
+    routes: tuple[tuple[int, ...], ...]
+    choice: dict[tuple[int, int], int]
+
+    def queues(self, cands: Candidates) -> dict[tuple[int, int], Queues]:
+        return {(v, p): cands.of(v, p)[i].queues for (v, p), i in self.choice.items()}
+
+
+def build_candidates(data: PlanData) -> Candidates:
+    """Exact candidate schedules of every stop for every drone count in the fleet."""
+    inst = data.instance
+    w = inst.objective
+    h = inst.drone.handling_min
+    n_p = data.n_parking
+    busy = [float(np.sum(s.flight_min + h)) for s in data.stops]
+    out_max = [
+        max(float(data.travel[p].max()) if n_p > 1 else 0.0, float(data.to_end[:, p].max()))
+        for p in range(n_p)
+    ]
+    first = float(data.from_start.max()) if n_p else 0.0
+    arrive_hi = first + sum(busy) + sum(out_max)
+    route_hi = max(arrive_hi, float(data.start_end.max()))
+    same = inst.balance_tolerance is not None and data.n_trucks >= 2
+    drones = tuple(int(d) for d in data.drones)
+    by_stop: dict[tuple[int, int], list[StopSchedule]] = {}
+    default: dict[tuple[int, int], int] = {}
+    exact = True
+    for d in sorted(set(drones)):
+        trucks = [v for v in range(data.n_trucks) if drones[v] == d]
+        for p, stop in enumerate(data.stops):
+            lo = float(min(data.from_start[v, p] for v in trucks))
+            cs, ok = candidate_schedules(
+                stop.flight_min,
+                h,
+                d,
+                reward=stop.reward,
+                reward_weight=w.reward,
+                delay_weight=w.delivery_time,
+                horizon=inst.reward_decay_horizon_min,
+                arrive=(lo, arrive_hi),
+                same_duration=same,
+            )
+            exact = exact and ok
+            queues = data.default_schedule(trucks[0], p)[0]
+            lpt = make_schedule(stop.flight_min, h, queues, data.job_weights(p))
+            idx = next(
+                (
+                    i
+                    for i, c in enumerate(cs)
+                    if abs(c.duration - lpt.duration) < 1e-12
+                    and np.allclose(c.offsets, lpt.offsets, rtol=0, atol=1e-12)
+                ),
+                None,
+            )
+            if idx is None:
+                cs.append(lpt)
+                idx = len(cs) - 1
+            by_stop[(d, p)] = cs
+            default[(d, p)] = idx
+    return Candidates(by_stop, default, drones, exact, arrive_hi, route_hi)
+
+
+def plan_score(data: PlanData, cands: Candidates, plan: Plan) -> tuple[float, bool]:
+    """Float score and balance feasibility of a plan, timed as in the evaluator."""
+    inst = data.instance
+    w = inst.objective
+    horizon = inst.reward_decay_horizon_min
+    reward = delivery = flight = 0.0
+    times = []
+    for v, route in enumerate(plan.routes):
+        t = 0.0
+        prev = -1
+        for p in route:
+            t += float(data.from_start[v, p]) if prev < 0 else float(data.travel[prev, p])
+            sched = cands.of(v, p)[plan.choice[(v, p)]]
+            c = t + sched.offsets
+            stop = data.stops[p]
+            reward += float(np.sum(stop.reward * np.maximum(0.0, 1.0 - c / horizon)))
+            delivery += float(np.sum(c))
+            flight += float(np.sum(stop.flight_min))
+            t += sched.duration
+            prev = p
+        t += float(data.start_end[v]) if prev < 0 else float(data.to_end[v, prev])
+        times.append(t)
+    tol = inst.balance_tolerance
+    ok = tol is None or max(times) <= (1.0 + tol) * min(times) + 1e-6
+    score = w.reward * reward - w.delivery_time * delivery - w.makespan * max(times)
+    return score - w.flight_time * flight, ok
+
+
+def _rational_scale(values: list[float], max_den: int = 10**7) -> int | None:
+    """Least common denominator of ``values`` when all are (nearly exactly) rational."""
+    k = 1
+    for x in values:
+        if x == 0:
+            continue
+        f = Fraction(x).limit_denominator(max_den)
+        if abs(float(f) - x) > 1e-14 * abs(x):
+            return None
+        k = math.lcm(k, f.denominator)
+        if k > 10**12:
+            return None
+    return k
+
+
+class MipModel:
+    """The CP-SAT model of one instance; see the module docstring for the scaling."""
+
+    def __init__(self, data: PlanData, cands: Candidates, *, scale: float | None = None) -> None:
+        self.data, self.cands = data, cands
+        inst = data.instance
+        w = inst.objective
+        horizon = inst.reward_decay_horizon_min
+        n_v, n_p = data.n_trucks, data.n_parking
+        rew = [w.reward * float(r) / horizon for s in data.stops for r in s.reward]
+        n_jobs = len(rew)
+        mag = sum(rew) * horizon + (n_jobs * w.delivery_time + w.makespan) * cands.route_hi
+        mag = max(mag, 1e-9)
+        k = _rational_scale([*rew, w.delivery_time, w.makespan])
+        s = scale if scale is not None else MAX_SCALE
+        if k is not None and scale is None:
+            s = min(MAX_SCALE, 10 ** math.floor(math.log10(OBJECTIVE_LIMIT / (k * mag))))
+        if k is None or s < 1e3:
+            s = min(s, 1e5) if scale is None else s
+            k = max(1, math.floor(OBJECTIVE_LIMIT / (s * mag)))
+        self.scale, self.k = float(s), int(k)
+
+        def ticks(x: float) -> int:
+            return round(x * self.scale)
+
+        def err(xs: list[float]) -> float:
+            return max((abs(ticks(x) / self.scale - x) for x in xs), default=0.0)
+
+        m = self.model = cp_model.CpModel()
+        hi = ticks(cands.route_hi) + 1
+        self.x = [[m.new_bool_var(f"x{v}_{p}") for p in range(n_p)] for v in range(n_v)]
+        for p in range(n_p):
+            m.add_exactly_one(self.x[v][p] for v in range(n_v))
+        self.z: dict[tuple[int, int], list[cp_model.IntVar]] = {}
+        dur: list[cp_model.LinearExpr] = []
+        off: list[list[cp_model.LinearExpr]] = []
+        for p in range(n_p):
+            terms_d = []
+            terms_o: list[list[tuple[cp_model.IntVar, int]]] = [[] for _ in data.stops[p].customers]
+            for v in range(n_v):
+                zs = [m.new_bool_var(f"z{v}_{p}_{i}") for i in range(len(cands.of(v, p)))]
+                m.add(sum(zs) == self.x[v][p])
+                self.z[(v, p)] = zs
+                for zi, c in zip(zs, cands.of(v, p), strict=True):
+                    terms_d.append((zi, ticks(c.duration)))
+                    for j, o in enumerate(c.offsets):
+                        terms_o[j].append((zi, ticks(float(o))))
+            dur.append(
+                cp_model.LinearExpr.weighted_sum([a for a, _ in terms_d], [b for _, b in terms_d])
+            )
+            off.append(
+                [
+                    cp_model.LinearExpr.weighted_sum([a for a, _ in t], [b for _, b in t])
+                    for t in terms_o
+                ]
+            )
+        self.a = [m.new_int_var(0, hi, f"a{p}") for p in range(n_p)]
+        self.t = [m.new_int_var(0, hi, f"T{v}") for v in range(n_v)]
+        self.arcs: list[dict[tuple[int, int], cp_model.IntVar]] = []
+        for v in range(n_v):
+            arcs: dict[tuple[int, int], cp_model.IntVar] = {}
+            if n_p == 0:
+                m.add(self.t[v] == ticks(float(data.start_end[v])))
+                self.arcs.append(arcs)
+                continue
+            arcs[(0, 0)] = empty = m.new_bool_var(f"empty{v}")
+            m.add(self.t[v] == ticks(float(data.start_end[v]))).only_enforce_if(empty)
+            for p in range(n_p):
+                dep = self.a[p] + dur[p]
+                s_arc = arcs[(0, p + 1)] = m.new_bool_var(f"s{v}_{p}")
+                m.add(self.a[p] == ticks(float(data.from_start[v, p]))).only_enforce_if(s_arc)
+                e_arc = arcs[(p + 1, 0)] = m.new_bool_var(f"e{v}_{p}")
+                m.add(self.t[v] == dep + ticks(float(data.to_end[v, p]))).only_enforce_if(e_arc)
+                for q in range(n_p):
+                    if q != p:
+                        arc = arcs[(p + 1, q + 1)] = m.new_bool_var(f"y{v}_{p}_{q}")
+                        m.add(self.a[q] == dep + ticks(float(data.travel[p, q]))).only_enforce_if(
+                            arc
+                        )
+            lits: list[tuple[int, int, cp_model.LiteralT]] = [
+                (i, j, lit) for (i, j), lit in arcs.items()
+            ]
+            lits += [(p + 1, p + 1, ~self.x[v][p]) for p in range(n_p)]
+            m.add_circuit(lits)
+            self.arcs.append(arcs)
+        self._break_symmetry()
+
+        # objective pieces
+        h_t = ticks(horizon)
+        cr = [round(r * k) for r in rew]
+        cd, cm = round(w.delivery_time * k), round(w.makespan * k)
+        obj: list[cp_model.LinearExpr] = []
+        i = 0
+        for p, stop in enumerate(data.stops):
+            for j in range(len(stop.customers)):
+                c_k = self.a[p] + off[p][j]
+                if cr[i]:
+                    max_off = max(float(c.offsets[j]) for v in range(n_v) for c in cands.of(v, p))
+                    if cands.arrive_hi + max_off > horizon:
+                        y = m.new_int_var(0, h_t, f"y{i}")
+                        m.add_max_equality(y, [0, h_t - c_k])
+                        obj.append(cr[i] * y)
+                    else:
+                        obj.append(cr[i] * (h_t - c_k))
+                if cd:
+                    obj.append(-cd * c_k)
+                i += 1
+        if cm:
+            t_max = m.new_int_var(0, hi, "Tmax")
+            m.add_max_equality(t_max, self.t)
+            obj.append(-cm * t_max)
+        self.objective = sum(obj) if obj else cp_model.LinearExpr.constant(0)
+        m.maximize(self.objective)
+
+        # error bound and balance
+        e_tr = err(data.travel.ravel().tolist())
+        e_fs, e_te = err(data.from_start.ravel().tolist()), err(data.to_end.ravel().tolist())
+        e_se = err(data.start_end.tolist())
+        allc = [c for cs in cands.by_stop.values() for c in cs]
+        e_dur = err([c.duration for c in allc])
+        e_off = err([float(o) for c in allc for o in c.offsets])
+        e_c = e_fs + max(n_p - 1, 0) * (e_dur + e_tr) + e_off
+        e_t = max(e_se, e_fs + n_p * e_dur + max(n_p - 1, 0) * e_tr + e_te)
+        e_h = abs(h_t / self.scale - horizon)
+        eps = sum(
+            abs(c / k - r) * horizon + c / k * (e_c + e_h) for c, r in zip(cr, rew, strict=True)
+        )
+        eps += n_jobs * (abs(cd / k - w.delivery_time) * cands.route_hi + cd / k * e_c)
+        eps += abs(cm / k - w.makespan) * cands.route_hi + cm / k * e_t
+        self.eps = float(eps) * (1 + 1e-9) + 1e-12
+        self.flight_const = w.flight_time * sum(float(np.sum(s.flight_min)) for s in data.stops)
+        tol = inst.balance_tolerance
+        if tol is not None and n_v >= 2:
+            den = 10**6
+            num = math.ceil((1.0 + tol) * den)
+            slack = math.ceil(den * ((2.0 + tol) * e_t + 1e-6) * self.scale) + den
+            for u in range(n_v):
+                for v in range(n_v):
+                    if u != v:
+                        m.add(den * self.t[u] <= num * self.t[v] + slack)
+        self.window_capped = False
+
+    def _break_symmetry(self) -> None:
+        """Identical trucks (start, end, drones): the first one takes the lowest stop."""
+        data, inst = self.data, self.data.instance
+        for u in range(data.n_trucks - 1):
+            a, b = inst.trucks[u], inst.trucks[u + 1]
+            if (a.start, a.end, a.drones) == (b.start, b.end, b.drones):
+                for p in range(data.n_parking):
+                    self.model.add(sum(self.x[u][:p]) >= self.x[u + 1][p])
+
+    def score_of(self, j: float) -> float:
+        """Score of integer objective ``j`` (up to ``eps``)."""
+        return j / (self.k * self.scale) - self.flight_const
+
+    def hint(self, plan: Plan) -> None:
+        for lit, val in self._assignment(plan):
+            self.model.add_hint(lit, val)
+
+    def _assignment(self, plan: Plan) -> list[tuple[cp_model.IntVar, bool]]:
+        out = []
+        for v, route in enumerate(plan.routes):
+            on = set(route)
+            out += [(self.x[v][p], p in on) for p in range(self.data.n_parking)]
+            used = set(zip((0, *(p + 1 for p in route)), (*(p + 1 for p in route), 0), strict=True))
+            if not route:
+                used = {(0, 0)}
+            out += [(lit, key in used) for key, lit in self.arcs[v].items()]
+            for p in range(self.data.n_parking):
+                pick = plan.choice.get((v, p), -1)
+                out += [(z, i == pick) for i, z in enumerate(self.z[(v, p)])]
+        return out
+
+    def extract(self, solver: cp_model.CpSolver | cp_model.CpSolverSolutionCallback) -> Plan:
+        value: Callable[[cp_model.IntVar], int] = solver.value  # type: ignore[assignment]
+        routes = []
+        choice = {}
+        for v, arcs in enumerate(self.arcs):
+            succ = {i: j for (i, j), lit in arcs.items() if value(lit)}
+            route: list[int] = []
+            node = succ.get(0, 0)
+            while node != 0:
+                route.append(node - 1)
+                node = succ[node]
+            routes.append(tuple(route))
+            for p in route:
+                choice[(v, p)] = next(i for i, z in enumerate(self.z[(v, p)]) if value(z))
+        return Plan(tuple(routes), choice)
+
+    def forbid(self, plans: list[Plan]) -> None:
+        """Exclude plans (nogoods on their true literals)."""
+        for plan in plans:
+            lits = [lit for lit, val in self._assignment(plan) if val]
+            self.model.add_bool_or([~lit for lit in lits])
+
+    def enumerate_window(self, j_star: int, time_limit: float, cap: int) -> list[Plan]:
+        """Every plan whose integer objective is within ``2 eps`` of ``j_star`` (up to cap)."""
+        width = math.ceil(2 * self.eps * self.k * self.scale) + 1
+        m2 = self.model.clone()
+        m2.clear_objective()
+        m2.clear_hints()
+        m2.add(self.objective >= j_star - width)
+        found: list[Plan] = []
+        outer = self
+
+        class Collect(cp_model.CpSolverSolutionCallback):
+            def on_solution_callback(self) -> None:
+                found.append(outer.extract(self))
+                if len(found) >= cap:
+                    outer.window_capped = True
+                    self.stop_search()
+
+        solver = cp_model.CpSolver()
+        solver.parameters.enumerate_all_solutions = True
+        solver.parameters.num_workers = 1
+        solver.parameters.max_time_in_seconds = max(0.01, time_limit)
+        status = solver.solve(m2, Collect())
+        if status not in (cp_model.OPTIMAL, cp_model.INFEASIBLE):
+            self.window_capped = True
+        return found
