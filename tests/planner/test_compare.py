@@ -199,3 +199,19 @@ def test_ray_pool(instances: list[str], tmp_path: Path) -> None:
     finally:
         ray.shutdown()
         shutil.rmtree(tmp_path, ignore_errors=True)
+
+
+def test_public_api_compare_is_callable(instances: list[str], tmp_path: Path) -> None:
+    import planner.compare.rows  # noqa: F401  (binds planner.compare to the package)
+    from planner import compare as api_compare
+
+    res = api_compare(
+        instances[:1],
+        ["greedy"],
+        time_limit=1.0,
+        seeds=1,
+        out_dir=tmp_path,
+        progress=False,
+        report=False,
+    )
+    assert res.computed == 1
