@@ -214,6 +214,25 @@ def build_report(
         f"{meta.get('seeds')} seeds, {meta.get('time_limit')} s per run; every plan scored by the "
         f"evaluator. Jobs computed now: {comparison.computed}, reused: {comparison.reused}.",
     )
+    limit = float(meta.get("time_limit") or 0.0)
+    over = [
+        r for r in rows if r.get("runtime_s") is not None and r["runtime_s"] > 1.2 * limit + 0.5
+    ]
+    if over:
+        worst = max(over, key=lambda r: r["runtime_s"])
+        rep.add(
+            "p",
+            f"Over budget: {len(over)} of {len(rows)} runs took more than 1.2 x the "
+            f"{limit:g} s limit (+0.5 s); the longest, {worst['method']} on "
+            f"{worst['instance']}, took {worst['runtime_s']:.1f} s.",
+        )
+    errors = [r for r in rows if r.get("error")]
+    if errors:
+        rep.add(
+            "p",
+            f"Errors: {len(errors)} runs raised, e.g. {errors[0]['method']} on "
+            f"{errors[0]['instance']}: {errors[0]['error']}",
+        )
     rep.add("h2", "Summary across instances")
     rep.add("table", table=summary_table(summaries, rows))
     head = headline_table(summaries)
