@@ -71,7 +71,8 @@ def solve_hybrid(
         Seeds the OR stage and the RL rollouts.
     params
         ``or_method``, ``or_share``, ``or_params`` (passed to the OR solver), ``policy``
-        (path or policy object) and ``rl_assign`` (bool).
+        (path or policy object), ``rl_assign`` (bool) and ``rl_retries`` (sampled re-flights
+        of a stop whose deterministic flight left customers unserved).
 
     Returns
     -------
@@ -100,11 +101,10 @@ def solve_hybrid(
         rl, policy = None, None
         info["rl_error"] = f"{type(err).__name__}: {err}"
 
-    variants = {"or": _fly(instance, or_result.solution, rl, policy, seed, use_or_assignment=True)}
+    fly_kw = {"retries": int(params["rl_retries"])} if "rl_retries" in params else {}
+    variants = {"or": _fly(instance, or_result.solution, rl, policy, seed, True, fly_kw)}
     if params.get("rl_assign") and rl is not None:
-        variants["rl"] = _fly(
-            instance, or_result.solution, rl, policy, seed, use_or_assignment=False
-        )
+        variants["rl"] = _fly(instance, or_result.solution, rl, policy, seed, False, fly_kw)
     scored = {k: (s, evaluate(instance, s)) for k, s in variants.items()}
     chosen = max(scored, key=lambda k: (scored[k][1].feasible, scored[k][1].score, k == "or"))
     if len(scored) > 1:
@@ -181,8 +181,8 @@ def _fly(
     rl: Any,
     policy: Any,
     seed: int,
-    *,
     use_or_assignment: bool,
+    fly_kw: Mapping[str, Any],
 ) -> Solution:
     """The plan with each stop's sorties flown by the policy (fallbacks where it fails)."""
     sorties: list[Sortie] = []
@@ -207,6 +207,7 @@ def _fly(
                         [s.customer for s in queue],
                         assignment=assignment if use_or_assignment else None,
                         seed=seed * 10_007 + stop_no,
+                        **fly_kw,
                     )
                     flown = {str(f.customer): f for f in results}
                     if not use_or_assignment:

@@ -51,8 +51,7 @@ def check_flown(instance: Instance, truck: str, drone: int, pid: str, flown: Any
     """
     cid = str(flown.customer)
     if not bool(getattr(flown, "success", False)):
-        why = getattr(flown, "reason", None) or getattr(flown, "failure", None) or "not_reached"
-        return FlightCheck(str(why), None, None)
+        return FlightCheck(_failure(instance, flown), None, None)
     raw_path = getattr(flown, "path", None)
     flight = getattr(flown, "flight_min", None)
     if raw_path is None or len(raw_path) < 2 or flight is None:
@@ -69,6 +68,19 @@ def check_flown(instance: Instance, truck: str, drone: int, pid: str, flown: Any
     if problem:
         return FlightCheck(f"bad_path: {problem}", flight, path)
     return FlightCheck("", flight, path)
+
+
+def _failure(instance: Instance, flown: Any) -> str:
+    """Why the policy's own verdict was failure: not delivered, battery, obstacle, not back."""
+    path = getattr(flown, "path", None) or ()
+    flight = getattr(flown, "flight_min", None)
+    if len(path) < 2:
+        return "not_reached"
+    if flight is not None and float(flight) > instance.drone.max_flight_min + TIME_TOLERANCE_MIN:
+        return "endurance"
+    if instance.geometry.path_incursion(tuple((float(x), float(y)) for x, y in path)) is not None:
+        return "obstacle"
+    return "not_returned"
 
 
 def shortest_sortie_path(instance: Instance, pid: str, cid: str) -> tuple[Point, ...]:

@@ -199,14 +199,23 @@ def test_hybrid_with_shipped_policy_is_feasible(name: str) -> None:
 class HoverPolicy:
     """A policy that never moves: every drone hovers at the truck."""
 
+    def __init__(self, options: Any) -> None:
+        self.options = options  # the environment settings fly_stop simulates with
+
     def act(self, obs: Any, deterministic: bool = True, **_: Any) -> np.ndarray:
         return np.zeros(len(np.atleast_2d(obs)), dtype=np.int64)
 
 
 def test_hovering_policy_falls_back_on_every_sortie() -> None:
-    _real_policy()
+    if importlib.util.find_spec("rl.fly") is None:
+        pytest.skip("rl.fly not available yet")
+    from rl.config import EnvOptions
+
+    hover = HoverPolicy(EnvOptions())
     inst = _instance("paper-s")
-    result = solve_hybrid(inst, time_limit=1.0, seed=0, params=FAST | {"policy": HoverPolicy()})
+    result = solve_hybrid(
+        inst, time_limit=1.0, seed=0, params=FAST | {"policy": hover, "rl_retries": 0}
+    )
     assert result.info["fallbacks"] == len(inst.customers)
     assert result.info["rl_sorties"] == 0
     assert result.evaluation.feasible
