@@ -10,41 +10,19 @@ instance hash, method, seed and time limit, without an error) are not recomputed
 
 from __future__ import annotations
 
-import hashlib
-import multiprocessing
 import os
-import re
-import sys
 import time
-from collections.abc import Callable, Iterator, Mapping, Sequence
-from dataclasses import dataclass, field, replace
-from functools import lru_cache
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from planner.compare.rows import RowLog, csv_text, error_row, read_rows, result_row, row_key
+from planner.compare.jobs import Job, execute, file_sha256
+from planner.compare.rows import RowLog, csv_text, read_rows, row_key
 from planner.io import write_json_atomic, write_text_atomic
 
 #: Methods a comparison runs when none are named.
 DEFAULT_METHODS = ("greedy", "heuristic", "mip", "mcts", "hybrid")
-
-
-@dataclass(frozen=True)
-class Job:
-    """One solve: an instance file, a method, a seed and the shared time limit."""
-
-    instance_file: str
-    sha256: str
-    method: str
-    seed: int
-    time_limit: float
-    out_dir: str
-    params: Mapping[str, Any] = field(default_factory=dict)
-    limit_threads: bool = False
-
-    @property
-    def key(self) -> tuple[str, str, int, float]:
-        return (self.sha256, self.method, self.seed, float(self.time_limit))
 
 
 @dataclass
@@ -77,109 +55,6 @@ class Comparison:
             if r.get("score") is not None:
                 out.setdefault((r["instance"], r["method"]), []).append(float(r["score"]))
         return out
-
-
-def file_sha256(path: str | os.PathLike[str]) -> str:
-    """SHA-256 of a file's bytes."""
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
-
-
-def solution_name(instance: str, method: str, seed: int, time_limit: float) -> str:
-    """File name (under ``solutions/``) of one job's plan."""
-    safe = re.sub(r"[^A-Za-z0-9_.-]+", "_", instance)
-    return f"{safe}__{method}__s{seed}__t{time_limit:g}.json"
-
-
-@lru_cache(maxsize=16)
-def _instance(path: str, sha256: str) -> Any:
-    from planner.io import load_instance
-
-    return load_instance(path)
-
-
-def init_worker() -> None:
-    """Pool initializer: one BLAS/torch thread per worker (torch itself loads lazily)."""
-    for var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
-        os.environ[var] = "1"
-    _limit_torch()
-
-
-def _limit_torch() -> None:
-    torch = sys.modules.get("torch")
-    if torch is not None:
-        torch.set_num_threads(1)
-
-
-def run_job(job: Job) -> dict[str, Any]:
-    """Solve one job, save its plan under ``solutions/`` and return its row."""
-    from planner.io import save_solution
-    from planner.solvers import solve
-
-    if job.limit_threads and job.method == "hybrid":
-        import torch  # imported here, in the worker, only when the method needs it
-
-        torch.set_num_threads(1)
-    name = Path(job.instance_file).stem
-    try:
-        instance = _instance(job.instance_file, job.sha256)
-        name = instance.name
-        result = solve(
-            instance, job.method, time_limit=job.time_limit, seed=job.seed, params=job.params
-        )
-    except Exception as err:
-        return error_row(
-            instance=name,
-            instance_file=job.instance_file,
-            sha256=job.sha256,
-            method=job.method,
-            seed=job.seed,
-            time_limit=job.time_limit,
-            error=f"{type(err).__name__}: {err}",
-        )
-    finally:
-        if job.limit_threads:
-            _limit_torch()
-    name = solution_name(instance.name, job.method, job.seed, job.time_limit)
-    solution = result.solution
-    extra = dict(solution.extra) | {
-        "metrics": result.evaluation.to_dict(),
-        "status": result.status.value,
-        "runtime_s": result.runtime_s,
-    }
-    save_solution(replace(solution, extra=extra), Path(job.out_dir) / "solutions" / name)
-    return result_row(
-        result,
-        instance_file=job.instance_file,
-        sha256=job.sha256,
-        time_limit=job.time_limit,
-        solution=f"solutions/{name}",
-    )
-
-
-def _execute(
-    jobs: Sequence[Job], workers: int, ray_address: str | None
-) -> Iterator[dict[str, Any]]:
-    """Rows of ``jobs`` as they finish, in-process, in a process pool or through Ray."""
-    if not jobs:
-        return
-    if ray_address is None and workers <= 1:
-        for job in jobs:
-            yield run_job(job)
-        return
-    pool: Any
-    if ray_address is not None:
-        from ray.util.multiprocessing import Pool as RayPool
-
-        pool = RayPool(processes=max(1, workers), initializer=init_worker, ray_address=ray_address)
-    else:
-        methods = multiprocessing.get_all_start_methods()
-        ctx = multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
-        pool = ctx.Pool(processes=workers, initializer=init_worker, maxtasksperchild=8)
-    try:
-        yield from pool.imap_unordered(run_job, jobs)
-    finally:
-        pool.terminate()
-        pool.join()
 
 
 def compare(
@@ -259,7 +134,7 @@ def compare(
     started = time.perf_counter()
     try:
         with _progress(progress, len(todo)) as advance:
-            for row in _execute(todo, workers, ray_address):
+            for row in execute(todo, workers, ray_address):
                 log.append(row)
                 fresh[row_key(row)] = row
                 advance(f"{row['instance']} {row['method']} s{row['seed']}")

@@ -211,9 +211,8 @@ def _fly(
                     )
                     flown = {str(f.customer): f for f in results}
                     if not use_or_assignment:
-                        order = [str(f.customer) for f in results] + [
-                            c for c in order if c not in flown
-                        ]
+                        order = [str(f.customer) for f in sorted(results, key=_launch)]
+                        order += [c for c in [s.customer for s in queue] if c not in flown]
                 except Exception as err:
                     failure = f"rl_error: {type(err).__name__}: {err}"
             stop_no += 1
@@ -237,6 +236,12 @@ def _fly(
                         )
                     )
     return Solution(plan.instance, "hybrid", plan.routes, tuple(sorties))
+
+
+def _launch(flown: Any) -> float:
+    """When the policy launched a flight (flights it never launched sort last)."""
+    start = getattr(flown, "start_min", None)
+    return float(start) if start is not None and start == start else float("inf")
 
 
 def _flight_stats(instance: Instance, solution: Solution) -> dict[str, Any]:
