@@ -80,6 +80,27 @@ def rl_cost(full: Path) -> str:
     return "\n".join(lines)
 
 
+def rl_assign(time_limit: float, seeds: int) -> str:
+    """Markdown: hybrid with the OR schedule's drone map vs the policy choosing drones."""
+    from planner.io import load_instance
+    from planner.solvers.hybrid import solve_hybrid
+
+    lines = [
+        "| instance | seed | score, OR assignment | score, RL assignment | chosen |",
+        "| --- | --- | --- | --- | --- |",
+    ]
+    for path in INSTANCES[:2]:
+        inst = load_instance(path)
+        for seed in range(seeds):
+            res = solve_hybrid(inst, time_limit=time_limit, seed=seed, params={"rl_assign": True})
+            a = res.info.get("assignment", {})
+            lines.append(
+                f"| {inst.name} | {seed} | {a.get('or_score', math.nan):.2f} | "
+                f"{a.get('rl_score', math.nan):.2f} | {a.get('chosen', '—')} |"
+            )
+    return "\n".join(lines)
+
+
 def speedup(out: Path, time_limit: float, methods: list[str]) -> dict[str, float]:
     """Wall seconds of one batch with 1 and with 2 workers."""
     batch = INSTANCES[:2]
@@ -112,6 +133,7 @@ def main() -> None:
     ap.add_argument("--speedup-time-limit", type=float, default=2.0)
     ap.add_argument("--skip-full", action="store_true")
     ap.add_argument("--skip-speedup", action="store_true")
+    ap.add_argument("--skip-rl-assign", action="store_true")
     args = ap.parse_args()
     out = Path(args.out)
     native = set(SOLVERS)  # what worker processes will see
@@ -134,6 +156,9 @@ def main() -> None:
         print(rl_cost(out / "full"))
         feasible = [r["feasible"] for r in res.rows]
         print(f"\nfeasible runs: {sum(feasible)}/{len(feasible)}; report {res.files.get('html')}")
+    if not args.skip_rl_assign:
+        print("\nrl_assign (paper-s, paper-m):")
+        print(rl_assign(args.time_limit, args.seeds))
     if not args.skip_speedup:
         par = [m for m in ("greedy", "heuristic", "hybrid") if m in native]
         walls = speedup(out, args.speedup_time_limit, par)
