@@ -364,7 +364,7 @@ def _check_sorties(
                 f"flight {flight:.6g} min exceeds max_flight_min {instance.drone.max_flight_min:g}",
             )
         if s.path is not None:
-            problem = _path_problem(instance, s, flight)
+            problem = path_problem(instance, s, flight)
             if problem:
                 chk.add("bad_path", (s.customer,), problem)
     for cid, n in count.items():
@@ -375,7 +375,7 @@ def _check_sorties(
             chk.add("not_served", (c.id,), f"customer {c.id!r} is not served")
 
 
-def _path_problem(instance: Instance, s: Sortie, flight: float) -> str:
+def path_problem(instance: Instance, s: Sortie, flight: float) -> str:
     """Why a stated path breaks spec section 3, or '' when it is fine."""
     assert s.path is not None
     p = instance.parking_points[instance.parking_index[s.parking_point]]
@@ -395,3 +395,6 @@ def _path_problem(instance: Instance, s: Sortie, flight: float) -> str:
     if needed > flight + TIME_TOLERANCE_MIN:
         return f"path needs {needed:.6g} min, more than its flight_min {flight:.6g}"
     return ""
+
+
+_path_problem = path_problem  # former private name, kept for callers being migrated

@@ -40,6 +40,7 @@ SOLVERS: dict[str, Solver] = {
     "mip": _lazy("planner.solvers.mip", "solve_mip"),
     "heuristic": _lazy("planner.solvers.local_search", "solve_heuristic"),
     "mcts": _lazy("planner.solvers.mcts", "solve_mcts"),
+    "hybrid": _lazy("planner.solvers.hybrid", "solve_hybrid"),
 }
 
 DEFAULT_METHOD = "greedy"
