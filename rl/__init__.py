@@ -1,1 +1,58 @@
-"""Multi-drone RL stage."""
+"""Multi-drone RL stage: a drone-stop environment, parameter-shared PPO and baselines.
+
+``import rl`` stays light (numpy, gymnasium, pettingzoo): torch and stable-baselines3 are
+imported only by :mod:`rl.train`, :mod:`rl.policy` and :func:`load_policy`.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import gymnasium
+
+from rl.config import (
+    PAPER_SCENARIOS,
+    EnvOptions,
+    RewardConfig,
+    ScenarioConfig,
+    StopScenario,
+)
+from rl.env import DroneStopEnv, DroneStopParallelEnv, parallel_env
+
+if TYPE_CHECKING:
+    from rl.fly import FlownSortie
+    from rl.policy import SharedPolicy
+
+GYM_ID = "TruckDrone/DroneStop-v0"
+
+if GYM_ID not in gymnasium.registry:
+    gymnasium.register(id=GYM_ID, entry_point="rl.env:DroneStopEnv")
+
+
+def load_policy(path: str | None = None) -> SharedPolicy:
+    """A trained shared policy; the default shipped one when ``path`` is None."""
+    from rl.policy import load_policy as _load
+
+    return _load(path)
+
+
+def fly_stop(*args: Any, **kwargs: Any) -> list[FlownSortie]:
+    """Fly a real stop with a policy; see :func:`rl.fly.fly_stop`."""
+    from rl.fly import fly_stop as _fly
+
+    return _fly(*args, **kwargs)
+
+
+__all__ = [
+    "GYM_ID",
+    "PAPER_SCENARIOS",
+    "DroneStopEnv",
+    "DroneStopParallelEnv",
+    "EnvOptions",
+    "RewardConfig",
+    "ScenarioConfig",
+    "StopScenario",
+    "fly_stop",
+    "load_policy",
+    "parallel_env",
+]

@@ -1,0 +1,221 @@
+"""PettingZoo and Gymnasium interfaces to the drone-stop simulation.
+
+* :class:`DroneStopParallelEnv` (``rl.parallel_env``): one agent ``drone_i`` per drone,
+  ``Discrete`` actions, local observations, ``state()`` is the padded global state, and
+  ``infos[agent]["action_mask"]`` the allowed actions. A drone that is back at the truck
+  with nothing left to do, or lost, terminates and leaves ``agents``.
+* :class:`DroneStopEnv` (``gymnasium.make("TruckDrone/DroneStop-v0")``): the single-agent,
+  shared-controller view -- all drones at once through ``MultiDiscrete``, observation
+  ``(n_drones, local_size)``, reward the sum over drones.
+
+Both draw a new layout from their seeded ``np_random`` at every reset (paper scenarios) and
+render to an RGB array with matplotlib (Agg).
+"""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import seeding
+from pettingzoo import ParallelEnv
+
+from rl.config import EnvOptions, Scenario, ScenarioConfig, StopScenario, resolve_scenario
+from rl.core import DONE, LOST, DroneSim
+from rl.obs import action_mask, global_size, global_state, local_obs, local_size
+from rl.world import make_layout
+
+#: Bound of the observation boxes (observations lie well inside).
+OBS_BOUND = 5.0
+
+
+class _SimHolder:
+    """Shared scenario handling, seeding and rendering of both interfaces."""
+
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 10}
+
+    def _setup(
+        self,
+        scenario: str | ScenarioConfig | StopScenario,
+        options: EnvOptions | None,
+        seed: int | None,
+        render_mode: str | None,
+        record: bool,
+    ) -> None:
+        self.scenario: Scenario = resolve_scenario(scenario)
+        self.options = options or EnvOptions()
+        self.n_drones = self.scenario.n_drones
+        self.render_mode = render_mode
+        self.record = record
+        self._np_random, _ = seeding.np_random(seed)
+        self.sim: DroneSim | None = None
+
+    def _new_sim(self, seed: int | None) -> DroneSim:
+        if seed is not None:
+            self._np_random, _ = seeding.np_random(seed)
+        layout = make_layout(self.scenario, self._np_random, self.options)
+        self.sim = DroneSim(layout, self.options, record=self.record)
+        return self.sim
+
+    def _info(self, sim: DroneSim) -> dict[str, Any]:
+        st = sim.stats
+        return {
+            "delivered": st.delivered,
+            "customers": sim.c,
+            "collisions": st.collisions,
+            "battery_losses": st.battery_losses,
+            "blocked": st.blocked,
+            "redundant": st.redundant,
+            "time_min": sim.time_min,
+        }
+
+    def render(self) -> np.ndarray | None:
+        """An RGB image of the current state (``render_mode="rgb_array"``)."""
+        if self.sim is None:
+            return None
+        from rl.render import render_rgb
+
+        return render_rgb(self.sim)
+
+
+class DroneStopParallelEnv(_SimHolder, ParallelEnv):  # type: ignore[misc]
+    """The drone stop as a PettingZoo :class:`~pettingzoo.ParallelEnv`.
+
+    Parameters
+    ----------
+    scenario
+        ``"paper-s" | "paper-m" | "paper-l"``, a :class:`~rl.config.ScenarioConfig` or a
+        :class:`~rl.config.StopScenario`.
+    options
+        Simulation options (step length, action set, dynamics, reward weights).
+    seed
+        Seed of ``np_random`` (``reset(seed=...)`` reseeds).
+    render_mode
+        ``"rgb_array"`` or None.
+    record
+        Record flown polylines of every sortie.
+    """
+
+    metadata: ClassVar[dict[str, Any]] = {**_SimHolder.metadata, "name": "truckdrone_dronestop_v0"}
+
+    def __init__(
+        self,
+        scenario: str | ScenarioConfig | StopScenario = "paper-s",
+        options: EnvOptions | None = None,
+        seed: int | None = None,
+        render_mode: str | None = None,
+        record: bool = False,
+    ) -> None:
+        self._setup(scenario, options, seed, render_mode, record)
+        self.possible_agents = [f"drone_{i}" for i in range(self.n_drones)]
+        self.agents: list[str] = []
+        self._obs_space = spaces.Box(
+            -OBS_BOUND, OBS_BOUND, (local_size(self.options),), dtype=np.float32
+        )
+        self._act_space = spaces.Discrete(self.options.n_actions)
+        self.state_space = spaces.Box(
+            -OBS_BOUND, OBS_BOUND, (global_size(self.options),), dtype=np.float32
+        )
+
+    def observation_space(self, agent: str) -> spaces.Space[Any]:
+        return self._obs_space
+
+    def action_space(self, agent: str) -> spaces.Space[Any]:
+        return self._act_space
+
+    def reset(
+        self, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[dict[str, np.ndarray], dict[str, dict[str, Any]]]:
+        sim = self._new_sim(seed)
+        self.agents = list(self.possible_agents)
+        return self._obs(sim), self._infos(sim)
+
+    def _obs(self, sim: DroneSim) -> dict[str, np.ndarray]:
+        obs = local_obs(sim)
+        return {a: obs[int(a.split("_")[1])] for a in self.agents}
+
+    def _infos(self, sim: DroneSim) -> dict[str, dict[str, Any]]:
+        mask = action_mask(sim).astype(np.int8)
+        return {a: {"action_mask": mask[int(a.split("_")[1])]} for a in self.agents}
+
+    def state(self) -> np.ndarray:
+        assert self.sim is not None, "call reset() first"
+        return global_state(self.sim)
+
+    def step(
+        self, actions: dict[str, Any]
+    ) -> tuple[
+        dict[str, np.ndarray],
+        dict[str, float],
+        dict[str, bool],
+        dict[str, bool],
+        dict[str, dict[str, Any]],
+    ]:
+        assert self.sim is not None, "call reset() first"
+        sim = self.sim
+        act = np.zeros(self.n_drones, dtype=int)
+        for agent, a in actions.items():
+            act[int(agent.split("_")[1])] = int(a)
+        r, terminated, truncated = sim.step(act)
+        ended = (sim.status == DONE) | (sim.status == LOST)
+        obs = self._obs(sim)
+        infos = self._infos(sim)
+        rewards = {a: float(r[int(a.split("_")[1])]) for a in self.agents}
+        terms = {a: bool(terminated or ended[int(a.split("_")[1])]) for a in self.agents}
+        truncs = {a: bool(truncated) for a in self.agents}
+        self.agents = [a for a in self.agents if not (terms[a] or truncs[a])]
+        return obs, rewards, terms, truncs, infos
+
+
+class DroneStopEnv(_SimHolder, gymnasium.Env[np.ndarray, np.ndarray]):  # type: ignore[misc]
+    """The drone stop as one Gymnasium env controlling all drones (``MultiDiscrete``).
+
+    The observation stacks every drone's local observation, ``(n_drones, local_size)``;
+    the reward is the sum of the drones' rewards. ``info["action_mask"]`` is ``(n, A)`` and
+    ``info["state"]`` the global state.
+    """
+
+    def __init__(
+        self,
+        scenario: str | ScenarioConfig | StopScenario = "paper-s",
+        options: EnvOptions | None = None,
+        seed: int | None = None,
+        render_mode: str | None = None,
+        record: bool = False,
+    ) -> None:
+        self._setup(scenario, options, seed, render_mode, record)
+        self.observation_space = spaces.Box(
+            -OBS_BOUND, OBS_BOUND, (self.n_drones, local_size(self.options)), dtype=np.float32
+        )
+        self.action_space = spaces.MultiDiscrete([self.options.n_actions] * self.n_drones)
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        super().reset(seed=seed)
+        sim = self._new_sim(seed)
+        return local_obs(sim), self._full_info(sim)
+
+    def _full_info(self, sim: DroneSim) -> dict[str, Any]:
+        info = self._info(sim)
+        info["action_mask"] = action_mask(sim).astype(np.int8)
+        info["state"] = global_state(sim)
+        return info
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        assert self.sim is not None, "call reset() first"
+        r, terminated, truncated = self.sim.step(np.asarray(action))
+        return local_obs(self.sim), float(r.sum()), terminated, truncated, self._full_info(self.sim)
+
+
+def parallel_env(
+    scenario: str | ScenarioConfig | StopScenario = "paper-s",
+    seed: int | None = None,
+    options: EnvOptions | None = None,
+    render_mode: str | None = None,
+    record: bool = False,
+) -> DroneStopParallelEnv:
+    """The drone stop as a PettingZoo ParallelEnv (see :class:`DroneStopParallelEnv`)."""
+    return DroneStopParallelEnv(scenario, options, seed, render_mode, record)

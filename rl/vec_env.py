@@ -1,0 +1,152 @@
+"""A stable-baselines3 VecEnv in which every drone of every env copy is one slot.
+
+SuperSuit's adapters break SB3 seeding, merge truncation into termination and count episodes
+per agent (see ``shared/notes/RL.md``), so this small adapter does it directly:
+
+* slot observations are ``[local observation | global state]`` (the policy splits them);
+* drones that have finished (back at the truck with nothing left, or lost) stay as no-op
+  slots with zero reward until their env copy's episode ends;
+* when a copy's episode ends, all its slots report ``done``, with ``terminal_observation``
+  and ``TimeLimit.truncated`` (True only for a time-limit end), and the copy resets;
+* the ``episode`` info (team return ``r``, length ``l``) is written once per copy, in its
+  first slot, so SB3 counts episodes per environment, not per agent;
+* ``seed(s)`` seeds copy ``i`` with ``s + i`` at the next reset.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices
+
+from rl.config import EnvOptions, Scenario
+from rl.core import DONE, LOST, DroneSim
+from rl.obs import global_size, global_state, local_obs, local_size
+from rl.world import make_layout
+
+OBS_BOUND = 5.0
+
+
+class DroneVecEnv(VecEnv):
+    """Parameter-sharing VecEnv over copies of drone-stop scenarios.
+
+    Parameters
+    ----------
+    scenarios
+        One scenario per env copy (copies may differ, e.g. S and M for a mixed policy).
+    options
+        Simulation options (same for all copies).
+    seed
+        Base seed; copy ``i`` uses ``seed + i`` for its first reset.
+    """
+
+    def __init__(self, scenarios: Sequence[Scenario], options: EnvOptions, seed: int = 0) -> None:
+        self.scenarios = list(scenarios)
+        self.options = options
+        self.sizes = [s.n_drones for s in self.scenarios]
+        self.offsets = np.cumsum([0, *self.sizes])
+        self.local_dim = local_size(options)
+        dim = self.local_dim + global_size(options)
+        self.render_mode = None
+        obs_space = spaces.Box(-OBS_BOUND, OBS_BOUND, (dim,), dtype=np.float32)
+        super().__init__(int(self.offsets[-1]), obs_space, spaces.Discrete(options.n_actions))
+        self._rngs = [np.random.default_rng(seed + i) for i in range(len(self.scenarios))]
+        self._pending: list[int | None] = [None] * len(self.scenarios)
+        self.sims: list[DroneSim] = []
+        self._returns = np.zeros(len(self.scenarios))
+        self._actions = np.zeros(self.num_envs, dtype=int)
+
+    # -- VecEnv API ------------------------------------------------------------------------
+    def seed(self, seed: int | None = None) -> Sequence[int | None]:
+        if seed is None:
+            return [None] * len(self.scenarios)
+        self._pending = [seed + i for i in range(len(self.scenarios))]
+        return list(self._pending)
+
+    def _reset_copy(self, i: int) -> DroneSim:
+        if self._pending[i] is not None:
+            self._rngs[i] = np.random.default_rng(self._pending[i])
+            self._pending[i] = None
+        layout = make_layout(self.scenarios[i], self._rngs[i], self.options)
+        sim = DroneSim(layout, self.options)
+        self._returns[i] = 0.0
+        return sim
+
+    def _obs_of(self, sim: DroneSim) -> np.ndarray:
+        g = global_state(sim)
+        loc = local_obs(sim)
+        return np.concatenate([loc, np.broadcast_to(g, (sim.n, len(g)))], axis=1)
+
+    def reset(self) -> np.ndarray:
+        self.sims = [self._reset_copy(i) for i in range(len(self.scenarios))]
+        return np.concatenate([self._obs_of(s) for s in self.sims]).astype(np.float32)
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self._actions = np.asarray(actions, dtype=int).reshape(self.num_envs)
+
+    def step_wait(self) -> Any:
+        obs_parts, rews, dones = [], [], []
+        infos: list[dict[str, Any]] = [{} for _ in range(self.num_envs)]
+        for i, sim in enumerate(self.sims):
+            lo, hi = int(self.offsets[i]), int(self.offsets[i + 1])
+            was_idle = (sim.status == DONE) | (sim.status == LOST)
+            r, terminated, truncated = sim.step(self._actions[lo:hi])
+            r = np.where(was_idle, 0.0, r)
+            self._returns[i] += float(r.sum())
+            obs = self._obs_of(sim)
+            done = terminated or truncated
+            if done:
+                for j in range(sim.n):
+                    infos[lo + j]["terminal_observation"] = obs[j].astype(np.float32)
+                    infos[lo + j]["TimeLimit.truncated"] = bool(truncated and not terminated)
+                st = sim.stats
+                infos[lo]["episode"] = {
+                    "r": float(self._returns[i]),
+                    "l": int(sim.t),
+                    "delivered": st.delivered / max(sim.c, 1),
+                    "collisions": st.collisions,
+                    "battery_losses": st.battery_losses,
+                }
+                self.sims[i] = self._reset_copy(i)
+                obs = self._obs_of(self.sims[i])
+            obs_parts.append(obs)
+            rews.append(r)
+            dones.append(np.full(sim.n, done))
+        return (
+            np.concatenate(obs_parts).astype(np.float32),
+            np.concatenate(rews).astype(np.float32),
+            np.concatenate(dones),
+            infos,
+        )
+
+    def close(self) -> None:
+        self.sims = []
+
+    def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
+        return [getattr(self, attr_name) for _ in self._get_indices(indices)]
+
+    def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
+        setattr(self, attr_name, value)
+
+    def env_method(
+        self,
+        method_name: str,
+        *method_args: Any,
+        indices: VecEnvIndices = None,
+        **method_kwargs: Any,
+    ) -> list[Any]:
+        fn = getattr(self, method_name)
+        return [fn(*method_args, **method_kwargs) for _ in self._get_indices(indices)]
+
+    def env_is_wrapped(self, wrapper_class: type, indices: VecEnvIndices = None) -> list[bool]:
+        return [False for _ in self._get_indices(indices)]
+
+    def _get_indices(self, indices: VecEnvIndices) -> list[int]:
+        if indices is None:
+            return list(range(self.num_envs))
+        if isinstance(indices, int):
+            return [indices]
+        return list(indices)

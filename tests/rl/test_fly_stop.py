@@ -1,0 +1,82 @@
+"""fly_stop on a real planner stop: valid paths by the evaluator's own rules."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+import rl
+from planner.errors import InputError
+from planner.evaluate import evaluate
+from planner.instance import Customer, DroneSpec, Instance, Obstacle, ParkingPoint, Truck
+from planner.solution import Route, Solution, Sortie
+from rl.fly import FlownSortie, fly_stop
+
+
+def _instance() -> Instance:
+    return Instance(
+        name="fly-test",
+        trucks=(Truck("t0", (0.0, 0.0), (0.0, 0.0), 3),),
+        parking_points=(ParkingPoint("p0", 5.0, 5.0),),
+        customers=(
+            Customer("c0", 5.9, 5.1),
+            Customer("c1", 4.3, 5.6),
+            Customer("c2", 5.2, 4.1),
+            Customer("c3", 6.0, 5.9),
+        ),
+        obstacles=(Obstacle("o0", ((5.3, 4.7), (5.55, 4.7), (5.55, 5.5), (5.3, 5.5))),),
+        drone=DroneSpec(60.0, 30.0, 1.0),
+        balance_tolerance=None,
+    )
+
+
+@pytest.fixture(scope="module")
+def policy() -> rl.policy.SharedPolicy:  # type: ignore[name-defined]
+    return rl.load_policy()
+
+
+def _check(inst: Instance, flown: list[FlownSortie]) -> None:
+    sorties = tuple(
+        Sortie("t0", f.drone, "p0", f.customer, f.flight_min, f.path) for f in flown if f.success
+    )
+    sol = Solution(inst.name, "rl", (Route("t0", ("p0",)),), sorties)
+    ev = evaluate(inst, sol)
+    bad = [v for v in ev.violations if v.code in ("bad_path", "too_fast", "endurance")]
+    assert not bad, bad
+    for f in flown:
+        if f.success:
+            assert math.dist(f.path[0], (5.0, 5.0)) <= 1e-3
+            assert math.dist(f.path[-1], (5.0, 5.0)) <= 1e-3
+            assert inst.geometry.path_incursion(f.path) is None
+            assert f.flight_min >= inst.shortest_flight_min("p0", f.customer) - 1e-9
+
+
+def test_fly_stop_policy_chooses(policy: object) -> None:
+    inst = _instance()
+    flown = fly_stop(policy, inst, "p0", 3, ["c0", "c1", "c2", "c3"], seed=0)  # type: ignore[arg-type]
+    assert [f.customer for f in flown] == ["c0", "c1", "c2", "c3"]
+    assert sum(f.success for f in flown) >= 3
+    _check(inst, flown)
+
+
+def test_fly_stop_forced_assignment(policy: object) -> None:
+    inst = _instance()
+    assign = {"c0": 0, "c1": 1, "c2": 1, "c3": 0}
+    flown = fly_stop(policy, inst, "p0", 2, list(assign), assignment=assign)  # type: ignore[arg-type]
+    assert sum(f.success for f in flown) >= 3
+    for f in flown:
+        if f.success:
+            assert f.drone == assign[f.customer]
+    _check(inst, flown)
+
+
+def test_fly_stop_bad_input(policy: object) -> None:
+    inst = _instance()
+    with pytest.raises(InputError) as err:
+        fly_stop(policy, inst, "nowhere", 2, ["c0"])  # type: ignore[arg-type]
+    assert err.value.field == "parking_point"
+    with pytest.raises(InputError):
+        fly_stop(policy, inst, "p0", 2, ["c0", "zz"])  # type: ignore[arg-type]
+    with pytest.raises(InputError):
+        fly_stop(policy, inst, "p0", 2, ["c0"], assignment={"c0": 5})  # type: ignore[arg-type]
