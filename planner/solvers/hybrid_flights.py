@@ -15,7 +15,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from typing import Any
 
-from planner.evaluate import TIME_TOLERANCE_MIN, Evaluation, _path_problem, evaluate
+from planner.evaluate import TIME_TOLERANCE_MIN, Evaluation, evaluate, path_problem
 from planner.instance import Instance, Point
 from planner.solution import Solution, Sortie
 
@@ -64,7 +64,7 @@ def check_flown(instance: Instance, truck: str, drone: int, pid: str, flown: Any
         return FlightCheck("endurance", flight, path)
     if flight < instance.shortest_flight_min(pid, cid) - TIME_TOLERANCE_MIN:
         return FlightCheck("too_fast", flight, path)
-    problem = _path_problem(instance, Sortie(truck, drone, pid, cid, flight, path), flight)
+    problem = path_problem(instance, Sortie(truck, drone, pid, cid, flight, path), flight)
     if problem:
         return FlightCheck(f"bad_path: {problem}", flight, path)
     return FlightCheck("", flight, path)
