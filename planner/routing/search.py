@@ -90,8 +90,9 @@ def candidate_moves(
             yield relocate(ru, i, 1, n, rv, 0, len(c.stops))
 
 
-def _changed_stops(old: list[int], new: list[int]) -> set[int]:
+def changed_stops(old: list[int], new: list[int]) -> set[int]:
     """Stops of ``new`` whose predecessor or successor differs from ``old``."""
+
     def links(route: list[int]) -> dict[int, tuple[int, int]]:
         ext = [-1, *route, -1]
         return {p: (ext[i], ext[i + 2]) for i, p in enumerate(route)}
@@ -132,7 +133,7 @@ def local_search(
                 new = state.routes[t].stops
                 for pos, p in enumerate(new):
                     where[p] = (t, pos)
-                for p in _changed_stops(old[t], new) | {u}:
+                for p in changed_stops(old[t], new) | {u}:
                     if p not in queued:
                         queued.add(p)
                         pending.insert(int(rng.integers(len(pending) + 1)), p)
@@ -159,12 +160,18 @@ def perturb(
         n = len(state.routes[ru].stops)
         length = int(rng.integers(1, min(3, n - i) + 1))
         near = neighbours[u]
-        w = near[int(rng.integers(len(near)))] if near and rng.random() < 0.8 else int(rng.integers(n_stops))
+        w = (
+            near[int(rng.integers(len(near)))]
+            if near and rng.random() < 0.8
+            else int(rng.integers(n_stops))
+        )
         rw, j = where[w]
         k = j + int(rng.integers(2))
         if ru == rw and i <= k <= i + length:
             continue
-        state.apply(relocate(ru, i, length, n, rw, k, len(state.routes[rw].stops), bool(rng.random() < 0.3)))
+        state.apply(
+            relocate(ru, i, length, n, rw, k, len(state.routes[rw].stops), bool(rng.random() < 0.3))
+        )
         where = locate(state)
     if rng.random() < 0.3:
         long_routes = [v for v, c in enumerate(state.routes) if len(c.stops) >= 8]
@@ -172,7 +179,9 @@ def perturb(
             v = long_routes[int(rng.integers(len(long_routes)))]
             n = len(state.routes[v].stops)
             a, b, c = sorted(int(x) for x in rng.choice(np.arange(1, n), size=3, replace=False))
-            state.apply(((v, ((v, 0, a, False), (v, b, c, False), (v, a, b, False), (v, c, n, False))),))
+            state.apply(
+                ((v, ((v, 0, a, False), (v, b, c, False), (v, a, b, False), (v, c, n, False))),)
+            )
     for v, old in enumerate(before):
-        touched |= _changed_stops(old, state.routes[v].stops)
+        touched |= changed_stops(old, state.routes[v].stops)
     return touched

@@ -132,8 +132,24 @@ class RouteState:
         hi = c.hi[k]
         if max(lo[i], lo[far]) <= delta <= min(hi[i], hi[far]):
             return base + delta * (c.ps[j] - c.ps[i])
+        # Some stop crosses a breakpoint: split in halves, price linear halves in O(1).
         table = self.tables[r]
-        return sum(table.value(p, a + delta) for p, a in zip(c.stops[i:j], c.arr[i:j], strict=True))
+        total = 0.0
+        todo = [(i, j)]
+        while todo:
+            a, b = todo.pop()
+            if b - a <= 2:
+                total += sum(table.value(c.stops[x], c.arr[x] + delta) for x in range(a, b))
+                continue
+            k = (b - a).bit_length() - 1
+            far = b - (1 << k)
+            if max(c.lo[k][a], c.lo[k][far]) <= delta <= min(c.hi[k][a], c.hi[k][far]):
+                total += c.pv[b] - c.pv[a] + delta * (c.ps[b] - c.ps[a])
+                continue
+            mid = (a + b) // 2
+            todo.append((a, mid))
+            todo.append((mid, b))
+        return total
 
     def route_value(self, v: int, pieces: Sequence[Piece]) -> tuple[float, float]:
         """Value and route time of truck ``v`` driving the concatenation of ``pieces``."""

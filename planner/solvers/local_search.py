@@ -59,13 +59,18 @@ def iterated_local_search(
     stats: IlsStats | None = None,
     neighbours: list[list[int]] | None = None,
     on_best: Callable[[float, list[list[int]]], None] | None = None,
+    descent_deadline: float | None = None,
 ) -> tuple[float, bool, list[list[int]]]:
-    """Best ``(score, balanced, routes)`` found by ILS from ``routes`` before ``deadline``."""
+    """Best ``(score, balanced, routes)`` found by ILS from ``routes`` before ``deadline``.
+
+    The first descent may run on to ``descent_deadline`` (default ``deadline``).
+    """
     stats = stats if stats is not None else IlsStats()
     started = time.perf_counter() if started is None else started
     near = neighbours if neighbours is not None else neighbour_lists(data, NEIGHBOURS)
     state = RouteState(data, routes)
-    stats.priced += local_search(state, near, rng, deadline=deadline)
+    first = deadline if descent_deadline is None else max(deadline, descent_deadline)
+    stats.priced += local_search(state, near, rng, deadline=first)
     cur_s, cur_v = state.score(), state.violation()
     cur = state.stops()
     best_s, best_v, best = cur_s, cur_v, [list(r) for r in cur]
@@ -93,9 +98,7 @@ def iterated_local_search(
             if on_best is not None:
                 on_best(best_s, best)
         threshold = ACCEPT_FRACTION * abs(best_s) * max(0.0, 1.0 - progress)
-        if balanced and s >= cur_s - threshold:
-            cur_s, cur_v, cur = s, v, state.stops()
-        elif cur_v > FEASIBLE_EPS and v < cur_v:
+        if (balanced and s >= cur_s - threshold) or (cur_v > FEASIBLE_EPS and v < cur_v):
             cur_s, cur_v, cur = s, v, state.stops()
         else:
             _restore(state, cur)
@@ -114,7 +117,11 @@ def is_path_problem(instance: Instance) -> bool:
 
 
 def solve_heuristic(
-    instance: Instance, *, time_limit: float = 10.0, seed: int = 0, params: Mapping[str, Any] | None = None
+    instance: Instance,
+    *,
+    time_limit: float = 10.0,
+    seed: int = 0,
+    params: Mapping[str, Any] | None = None,
 ) -> SolveResult:
     """Greedy start, then iterated local search (see the module docstring).
 
@@ -129,7 +136,7 @@ def solve_heuristic(
     if is_path_problem(instance) and data.n_parking > 3 and max_iter is None:
         return _solve_path(instance, data, started, deadline, seed)
     greedy = solve_greedy(instance, time_limit=max(0.05, 0.1 * time_limit), seed=seed)
-    routes = _routes_of(data, greedy.solution)
+    routes = routes_of(data, greedy.solution)
     rng = np.random.default_rng(seed)
     stats = IlsStats()
     near = neighbour_lists(data, int(params.get("neighbours", NEIGHBOURS)))
@@ -159,13 +166,16 @@ def solve_heuristic(
     )
 
 
-def _routes_of(data: PlanData, solution: Any) -> list[list[int]]:
+def routes_of(data: PlanData, solution: Any) -> list[list[int]]:
+    """Index routes of a :class:`~planner.solution.Solution` (one list per truck)."""
     inst = data.instance
     by_truck = {r.truck: r.stops for r in solution.routes}
     return [[inst.parking_index[p] for p in by_truck.get(t.id, ())] for t in inst.trucks]
 
 
-def _solve_path(instance: Instance, data: PlanData, started: float, deadline: float, seed: int) -> SolveResult:
+def _solve_path(
+    instance: Instance, data: PlanData, started: float, deadline: float, seed: int
+) -> SolveResult:
     from planner.tsp import solve_tsp_path
 
     order = solve_tsp_path(
