@@ -101,7 +101,11 @@ def solve_hybrid(
         rl, policy = None, None
         info["rl_error"] = f"{type(err).__name__}: {err}"
 
-    fly_kw = {"retries": int(params["rl_retries"])} if "rl_retries" in params else {}
+    fly_kw: dict[str, Any] = (
+        {"retries": int(params["rl_retries"])} if "rl_retries" in params else {}
+    )
+    # past the time limit each remaining stop is flown once (no sampled re-flights)
+    fly_kw["deadline"] = started + time_limit
     variants = {"or": _fly(instance, or_result.solution, rl, policy, seed, True, fly_kw)}
     if params.get("rl_assign") and rl is not None:
         variants["rl"] = _fly(instance, or_result.solution, rl, policy, seed, False, fly_kw)
@@ -207,7 +211,7 @@ def _fly(
                         [s.customer for s in queue],
                         assignment=assignment if use_or_assignment else None,
                         seed=seed * 10_007 + stop_no,
-                        **fly_kw,
+                        **_stop_kw(fly_kw),
                     )
                     flown = {str(f.customer): f for f in results}
                     if not use_or_assignment:
@@ -236,6 +240,14 @@ def _fly(
                         )
                     )
     return Solution(plan.instance, "hybrid", plan.routes, tuple(sorties))
+
+
+def _stop_kw(fly_kw: Mapping[str, Any]) -> dict[str, Any]:
+    """Keyword arguments of one ``fly_stop`` call: no re-flights once past the deadline."""
+    kw = {k: v for k, v in fly_kw.items() if k != "deadline"}
+    if time.perf_counter() > fly_kw.get("deadline", float("inf")):
+        kw["retries"] = 0
+    return kw
 
 
 def _launch(flown: Any) -> float:

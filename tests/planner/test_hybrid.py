@@ -48,6 +48,7 @@ def _fake_rl(monkeypatch: pytest.MonkeyPatch, fly: Any) -> list[dict[str, Any]]:
         customers: list[str],
         assignment: dict[str, int] | None = None,
         seed: int = 0,
+        **kw: Any,
     ) -> list[Flown]:
         calls.append(
             {"pid": pid, "drones": drones, "customers": list(customers), "assignment": assignment}
@@ -220,3 +221,31 @@ def test_hovering_policy_falls_back_on_every_sortie() -> None:
     assert result.info["rl_sorties"] == 0
     assert result.evaluation.feasible
     assert all(s.extra.get("fallback") for s in result.solution.sorties)
+
+
+@pytest.fixture(scope="module")
+def barely_trained(tmp_path_factory: pytest.TempPathFactory) -> str:
+    """A policy trained for a few thousand steps: it flies, often badly."""
+    if importlib.util.find_spec("rl.train") is None or importlib.util.find_spec("rl.fly") is None:
+        pytest.skip("rl.train / rl.fly not available yet")
+    from rl.train import TrainConfig, train
+
+    out = tmp_path_factory.mktemp("policy")
+    cfg = TrainConfig(timesteps=2048, out=str(out), eval_every=10**9, eval_episodes=1,
+                      final_eval_episodes=1, checkpoint_every=10**9, progress_bar=False,
+                      tensorboard=False)  # fmt: skip
+    return str(train(cfg).policy_path)
+
+
+def test_real_flights_are_kept_or_counted(barely_trained: str) -> None:
+    inst = _instance("paper-s")
+    params = FAST | {"policy": barely_trained, "rl_retries": 0}
+    result = solve_hybrid(inst, time_limit=1.0, seed=0, params=params)
+    assert result.evaluation.feasible, result.evaluation.violations
+    assert result.info["rl_sorties"] + result.info["fallbacks"] == len(inst.customers)
+    for s in result.solution.sorties:
+        assert s.path is not None and len(s.path) >= 2
+        assert bool(s.extra.get("rl")) != bool(s.extra.get("fallback"))
+        if s.extra.get("rl"):
+            assert s.flight_min is not None
+            assert s.flight_min >= inst.shortest_flight_min(s.parking_point, s.customer) - 1e-6
