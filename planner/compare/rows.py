@@ -50,6 +50,7 @@ COLUMN_TYPES: dict[str, str] = {
     "iterations": "int",
     "fallbacks": "int",
     "rl_sorties": "int",
+    "rl_extra_flight_pct": "float",
     "solution": "str",
     "error": "str",
 }
@@ -89,6 +90,7 @@ def result_row(
         "iterations": result.iterations,
         "fallbacks": info.get("fallbacks"),
         "rl_sorties": info.get("rl_sorties"),
+        "rl_extra_flight_pct": info.get("rl_extra_flight_pct"),
         "solution": solution,
         "error": "",
     }
