@@ -142,7 +142,8 @@ def compare(
         log.close()
     every = {row_key(r): r for r in read_rows(csv_path)}  # last row per job wins
     write_text_atomic(csv_path, csv_text(every.values()))
-    rows = [every[j.key] for j in jobs if j.key in every]
+    # a reused row names the instance file as given now (same bytes, maybe another path)
+    rows = [every[j.key] | {"instance_file": j.instance_file} for j in jobs if j.key in every]
     comparison = Comparison(out, rows, computed=len(fresh), reused=len(jobs) - len(todo))
     comparison.files["csv"] = csv_path
     meta = {
