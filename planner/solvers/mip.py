@@ -50,7 +50,9 @@ def solve_mip(
         CP-SAT's ``random_seed``.
     params
         ``workers`` (default 2), ``scale`` (ticks per minute, default automatic),
-        ``hint`` (default True), ``polish_cap`` (default 200), ``log`` (False).
+        ``hint`` (default True), ``polish_cap`` (default 200), ``log`` (False),
+        ``same_duration`` (candidate mode, default automatic; False is inexact
+        under a binding balance and for tests only).
 
     Returns
     -------
@@ -62,7 +64,7 @@ def solve_mip(
     opts = dict(params or {})
     data = instance.planning
     greedy = solve_greedy(instance, time_limit=max(0.05, 0.05 * time_limit), seed=seed)
-    cands = build_candidates(data)
+    cands = build_candidates(data, same_duration=opts.get("same_duration"))
     relax = relaxation_bound(data, cands)
     model = MipModel(data, cands, scale=opts.get("scale"))
     hint_plan = _greedy_plan(data, cands, greedy)

@@ -50,8 +50,13 @@ class Plan:
         return {(v, p): cands.of(v, p)[i].queues for (v, p), i in self.choice.items()}
 
 
-def build_candidates(data: PlanData) -> Candidates:
-    """Exact candidate schedules of every stop for every drone count in the fleet."""
+def build_candidates(data: PlanData, *, same_duration: bool | None = None) -> Candidates:
+    """Exact candidate schedules of every stop for every drone count in the fleet.
+
+    ``same_duration`` (default: whenever a time balance binds two or more trucks) keeps
+    one best schedule per distinct duration instead of the Pareto set only, because a
+    longer stop may be what lets a short route meet the balance.
+    """
     inst = data.instance
     w = inst.objective
     h = inst.drone.handling_min
@@ -65,6 +70,7 @@ def build_candidates(data: PlanData) -> Candidates:
     arrive_hi = first + sum(busy) + sum(out_max)
     route_hi = max(arrive_hi, float(data.start_end.max()))
     same = inst.balance_tolerance is not None and data.n_trucks >= 2
+    same = same if same_duration is None else same_duration
     drones = tuple(int(d) for d in data.drones)
     by_stop: dict[tuple[int, int], list[StopSchedule]] = {}
     default: dict[tuple[int, int], int] = {}
@@ -206,6 +212,7 @@ class MipModel:
         self.a = [m.new_int_var(0, hi, f"a{p}") for p in range(n_p)]
         self.t = [m.new_int_var(0, hi, f"T{v}") for v in range(n_v)]
         self.arcs: list[dict[tuple[int, int], cp_model.IntVar]] = []
+        self.route_rows: list[list[tuple[cp_model.IntVar, int]]] = []
         for v in range(n_v):
             arcs: dict[tuple[int, int], cp_model.IntVar] = {}
             if n_p == 0:
@@ -231,7 +238,24 @@ class MipModel:
             ]
             lits += [(p + 1, p + 1, ~self.x[v][p]) for p in range(n_p)]
             m.add_circuit(lits)
+            # Redundant, but LP-strong: the route time as a sum over arcs and stops.
+            costs = {(0, 0): float(data.start_end[v])}
+            for p in range(n_p):
+                costs[(0, p + 1)] = float(data.from_start[v, p])
+                costs[(p + 1, 0)] = float(data.to_end[v, p])
+                for q in range(n_p):
+                    costs[(p + 1, q + 1)] = float(data.travel[p, q])
+            route = [(lit, ticks(costs[key])) for key, lit in arcs.items()]
+            for p in range(n_p):
+                route += [
+                    (zi, ticks(c.duration))
+                    for zi, c in zip(self.z[(v, p)], cands.of(v, p), strict=True)
+                ]
+            self.route_rows.append(route)
             self.arcs.append(arcs)
+        for v, row in enumerate(self.route_rows):
+            lits_r, coefs_r = [lit for lit, _ in row], [c for _, c in row]
+            m.add(self.t[v] == cp_model.LinearExpr.weighted_sum(lits_r, coefs_r))
         self._break_symmetry()
 
         # objective pieces
@@ -247,7 +271,11 @@ class MipModel:
                     max_off = max(float(c.offsets[j]) for v in range(n_v) for c in cands.of(v, p))
                     if cands.arrive_hi + max_off > horizon:
                         y = m.new_int_var(0, h_t, f"y{i}")
-                        m.add_max_equality(y, [0, h_t - c_k])
+                        b = m.new_bool_var(f"early{i}")  # delivered before the horizon
+                        m.add(y == h_t - c_k).only_enforce_if(b)
+                        m.add(c_k <= h_t).only_enforce_if(b)
+                        m.add(y == 0).only_enforce_if(~b)
+                        m.add(c_k >= h_t + 1).only_enforce_if(~b)
                         obj.append(cr[i] * y)
                     else:
                         obj.append(cr[i] * (h_t - c_k))
