@@ -45,6 +45,8 @@ class Builder:
                 for t in self.tables
             ]
         ).reshape(self.n_trucks, self.n)
+        self.guide: list[list[int]] = [[] for _ in range(self.n_trucks)]
+        self.guide_pos: dict[int, tuple[int, int]] = {}
         self.w_makespan = float(inst.objective.makespan)
         self.tol = inst.balance_tolerance
         flight = sum(float(s.flight_min.sum()) for s in data.stops)
@@ -60,6 +62,7 @@ class Builder:
         self.left = np.ones(self.n, dtype=bool)
         self.n_left = self.n
         self.routes: list[list[int]] = [[] for _ in range(self.n_trucks)]
+        self.ptr = [0] * self.n_trucks
 
     @property
     def done(self) -> bool:
@@ -93,6 +96,9 @@ class Builder:
         self.clock[v] = a + table.duration[action]
         self.pos[v] = action
         self.routes[v].append(action)
+        at = self.guide_pos.get(action)
+        if at is not None and at[0] == v:
+            self.ptr[v] = at[1] + 1
         self.left[action] = False
         self.n_left -= 1
 
@@ -111,39 +117,61 @@ class Builder:
         order = np.lexsort((idx, -ratio))[:k]
         return [int(idx[i]) for i in order]
 
+    def set_guide(self, routes: Sequence[Sequence[int]]) -> None:
+        """A plan for :meth:`guided` to follow (e.g. the incumbent)."""
+        self.guide = [list(r) for r in routes]
+        self.guide_pos = {p: (v, j) for v, r in enumerate(self.guide) for j, p in enumerate(r)}
+
+    def guided(self) -> int:
+        """The current truck's next unvisited stop in the guide plan, or :data:`CLOSE`.
+
+        ``-2`` when that truck's guide route is used up but it cannot close.
+        """
+        v = self.truck()
+        route = self.guide[v]
+        j = self.ptr[v]
+        while j < len(route) and not self.left[route[j]]:
+            j += 1
+        self.ptr[v] = j
+        if j < len(route):
+            return route[j]
+        return CLOSE if self.can_close() else -2
+
+    def sample(self, rng: np.random.Generator, temperature: float, k: int) -> int:
+        """A stop drawn from the ``k`` best ratios with softmax ``ratio ** (1 / temperature)``."""
+        idx, ratio = self.ratios()
+        if len(idx) > k:
+            top = np.argpartition(-ratio, k - 1)[:k]
+            idx, ratio = idx[top], ratio[top]
+        if len(idx) == 1 or temperature <= 0:
+            return int(idx[int(np.argmax(ratio))])
+        logits = np.log(ratio) / temperature
+        prob = np.exp(logits - logits.max())
+        cum = np.cumsum(prob)
+        i = int(np.searchsorted(cum, rng.random() * cum[-1], side="right"))
+        return int(idx[min(i, len(idx) - 1)])
+
     def rollout(
         self,
         rng: np.random.Generator,
         temperature: float,
-        follow: Sequence[int] | None = None,
         deviate: float = 1.0,
+        k: int = 5,
     ) -> None:
-        """Complete the plan with the softmax ratio policy.
+        """Complete the plan: follow the guide, or with probability ``deviate`` per step
+        (always without a guide) take a stop sampled by :meth:`sample`.
 
-        With ``follow`` (see :func:`successors`), each step keeps the guide plan's next stop
-        (or its route end) with probability ``1 - deviate`` when that is still possible,
-        so a rollout is the guide plan with a few random re-routings.
+        A deviation takes a stop out of its place in the guide and inserts it here, so a
+        guided rollout is the guide with a few random relocations.
         """
+        guided = bool(self.guide_pos)
         while self.n_left:
-            if follow is not None and rng.random() >= deviate:
-                v = self.truck()
-                prev = self.pos[v]
-                nxt = follow[prev if prev >= 0 else self.n + v]
-                if nxt >= 0 and self.left[nxt]:
+            if guided and rng.random() >= deviate:
+                nxt = self.guided()
+                if nxt != -2:
                     self.step(nxt)
                     continue
-                if nxt == CLOSE and self.can_close():
-                    self.step(CLOSE)
-                    continue
-            idx, ratio = self.ratios()
-            if len(idx) == 1 or temperature <= 0:
-                self.step(int(idx[int(np.argmax(ratio))]))
-                continue
-            logits = np.log(ratio) / temperature
-            prob = np.exp(logits - logits.max())
-            cum = np.cumsum(prob)
-            i = int(np.searchsorted(cum, rng.random() * cum[-1], side="right"))
-            self.step(int(idx[min(i, len(idx) - 1)]))
+            self.step(self.sample(rng, temperature, k))
 
     def times(self) -> list[float]:
         """Route times, with every truck driving to its end now."""
@@ -188,13 +216,3 @@ def actions_of(builder: Builder, routes: Sequence[Sequence[int]]) -> list[int]:
     builder.reset()
     return actions
 
-
-def successors(n_parking: int, routes: Sequence[Sequence[int]]) -> list[int]:
-    """``succ[p]``: the stop after ``p`` (``CLOSE`` after a route's last stop);
-    ``succ[n_parking + v]``: truck ``v``'s first stop (``CLOSE`` for an empty route)."""
-    succ = [CLOSE] * (n_parking + len(routes))
-    for v, route in enumerate(routes):
-        keys = [n_parking + v, *route]
-        for key, nxt in zip(keys, [*route, CLOSE], strict=True):
-            succ[key] = int(nxt)
-    return succ

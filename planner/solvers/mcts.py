@@ -30,7 +30,7 @@ import numpy as np
 from planner.instance import Instance
 from planner.plan import PlanData, build_solution
 from planner.result import SolveResult, make_result
-from planner.routing.construct import CLOSE, Builder, actions_of, successors
+from planner.routing.construct import Builder, actions_of
 from planner.routing.search import FEASIBLE_EPS, changed_stops, local_search, neighbour_lists
 from planner.routing.state import RouteState
 from planner.solvers.greedy import solve_greedy
@@ -43,6 +43,9 @@ DEFAULTS: dict[str, float] = {
     "exploration": 0.4,
     "temperature": 0.15,
     "deviations": 3.0,
+    "guided_share": 0.5,
+    "tree_fraction": 0.35,
+    "rollout_k": 5,
     "warm_iterations": 50,
     "mip_max_parking": 8,
 }
@@ -75,7 +78,8 @@ class _Search:
         self.hi = 0.0
         self.best_score = -math.inf
         self.best_routes: list[list[int]] = []
-        self.follow: list[int] = []
+        self.cur_score = -math.inf
+        self.cur_routes: list[list[int]] = []
         self.polished = 0
         self.priced = 0
         self.nodes = 1
@@ -88,7 +92,11 @@ class _Search:
 
     def _new_best(self, score: float, routes: list[list[int]]) -> None:
         self.best_score, self.best_routes = score, [list(r) for r in routes]
-        self.follow = successors(self.data.n_parking, self.best_routes)
+        self._new_current(score, routes)
+
+    def _new_current(self, score: float, routes: list[list[int]]) -> None:
+        self.cur_score, self.cur_routes = score, [list(r) for r in routes]
+        self.builder.set_guide(self.cur_routes)
 
     def seed(self, routes: list[list[int]], score: float) -> None:
         """Insert the incumbent's action path and back its score up."""
@@ -110,10 +118,8 @@ class _Search:
         if node.actions is not None:
             return
         acts = self.builder.candidates(int(self.opts["candidates"]))
-        v = self.builder.truck()
-        prev = self.builder.pos[v]
-        nxt = self.follow[prev if prev >= 0 else self.data.n_parking + v]
-        if (nxt >= 0 and self.builder.left[nxt]) or (nxt == CLOSE and self.builder.can_close()):
+        nxt = self.builder.guided()
+        if nxt != -2:
             acts = [nxt, *(a for a in acts if a != nxt)]
         node.actions = acts
 
@@ -157,9 +163,12 @@ class _Search:
             if node.visits == 0:
                 break
         n = max(self.data.n_parking, 1)
-        deviate = min(1.0, self.opts["deviations"] / n * float(self.rng.uniform(0.3, 2.0)))
+        if self.rng.random() < self.opts["guided_share"]:
+            deviate = min(1.0, self.opts["deviations"] / n * float(self.rng.uniform(0.3, 2.0)))
+        else:
+            deviate = 1.0
         temp = self.opts["temperature"] * float(self.rng.uniform(0.5, 1.5))
-        self.builder.rollout(self.rng, temp, self.follow, deviate)
+        self.builder.rollout(self.rng, temp, deviate, int(self.opts["rollout_k"]))
         score, viol, routes = self._polish([list(r) for r in self.builder.routes], deadline)
         improved = viol <= FEASIBLE_EPS and score > self.best_score + 1e-9
         if improved:
@@ -174,7 +183,7 @@ class _Search:
         self.polished += 1
         active: set[int] = set()
         for v, route in enumerate(routes):
-            active |= changed_stops(self.best_routes[v], route)
+            active |= changed_stops(self.cur_routes[v], route)
         self.state.set_routes(routes)
         self.priced += local_search(
             self.state, self.near, self.rng, deadline=deadline, active=active
@@ -215,14 +224,35 @@ def solve_mcts(
     search = _Search(data, rng, opts)
     search.seed(warm_routes, warm_s)
     iterations = 0
+    tree_deadline = deadline
+    if max_iter is None:
+        tree_deadline = time.perf_counter() + opts["tree_fraction"] / max(
+            1e-9, 1.0 - opts["warm_fraction"]
+        ) * (deadline - time.perf_counter())
     while data.n_parking > 1:
         if max_iter is not None and iterations >= int(max_iter):
             break
-        if time.perf_counter() > deadline:
+        if time.perf_counter() > tree_deadline:
             break
         iterations += 1
-        if search.iterate(deadline):
+        if search.iterate(tree_deadline):
             history.append((time.perf_counter() - started, search.best_score))
+    # Intensify: iterated local search from the best plan of the tree phase.
+    stats = IlsStats()
+    final_s, ok, final = iterated_local_search(
+        data,
+        search.best_routes,
+        rng,
+        deadline=deadline,
+        max_iterations=None if max_iter is None else int(opts["warm_iterations"]),
+        started=started,
+        stats=stats,
+        neighbours=search.near,
+    )
+    if ok and final_s > search.best_score + 1e-9:
+        search.best_score, search.best_routes = final_s, final
+        best_so_far = max((h[1] for h in history), default=-math.inf)
+        history.extend(h for h in stats.history if h[1] > best_so_far + 1e-9)
     score, routes = search.best_score, search.best_routes
     if score < warm_s:
         score, routes = warm_s, warm_routes

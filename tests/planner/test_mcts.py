@@ -1,0 +1,73 @@
+"""MCTS: deterministic for a seed, never below its warm start, optimal on tiny instances."""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+
+import pytest
+
+from planner.generate import generate, preset_config
+from planner.instance import Instance
+from planner.plan import plan_objective
+from planner.solvers import solve
+
+BUDGET = {"max_iterations": 25, "warm_iterations": 8}
+
+
+def _tiny(seed: int, parking: int = 5) -> Instance:
+    return generate(dataclasses.replace(preset_config("tiny"), parking_points=parking), seed)
+
+
+def _enumerate(instance: Instance) -> float:
+    """Best balanced score over every truck assignment and order (default schedules)."""
+    data = instance.planning
+    n, v = data.n_parking, data.n_trucks
+    best = -float("inf")
+    for owner in itertools.product(range(v), repeat=n):
+        groups = [[p for p in range(n) if owner[p] == t] for t in range(v)]
+        for routes in itertools.product(*(itertools.permutations(g) for g in groups)):
+            score, balanced = plan_objective(data, [list(r) for r in routes])
+            if balanced and score > best:
+                best = score
+    return best
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+def test_mcts_reaches_the_enumerated_optimum_on_tiny_instances(seed: int) -> None:
+    inst = _tiny(seed)
+    optimum = _enumerate(inst)
+    result = solve(inst, "mcts", time_limit=30, seed=seed, params=BUDGET)
+    assert result.evaluation.feasible
+    assert result.score == pytest.approx(optimum, rel=1e-9, abs=1e-9)
+
+
+def test_mcts_is_deterministic_for_a_seed_and_exact() -> None:
+    inst = generate(dataclasses.replace(preset_config("paper-m"), parking_points=14), 7)
+    a = solve(inst, "mcts", time_limit=60, seed=11, params=BUDGET)
+    b = solve(inst, "mcts", time_limit=60, seed=11, params=BUDGET)
+    assert a.solution.routes == b.solution.routes
+    assert a.score == b.score
+    assert a.iterations == BUDGET["max_iterations"]
+    assert a.claimed_score == pytest.approx(a.score, rel=1e-9, abs=1e-9)
+    assert a.evaluation.feasible
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_mcts_never_returns_worse_than_its_warm_start(seed: int) -> None:
+    inst = generate(
+        dataclasses.replace(preset_config("paper-m"), parking_points=18, trucks=3), seed
+    )
+    result = solve(inst, "mcts", time_limit=60, seed=seed, params=BUDGET)
+    assert result.score >= result.info["warm_score"] - 1e-9
+    assert result.evaluation.feasible
+    scores = [s for _, s in result.history]
+    assert scores == sorted(scores)
+
+
+def test_mcts_is_anytime_under_the_clock() -> None:
+    inst = generate(dataclasses.replace(preset_config("paper-m"), parking_points=30, trucks=2), 2)
+    result = solve(inst, "mcts", time_limit=2.0, seed=0)
+    assert result.runtime_s < 3.0
+    assert result.evaluation.feasible
+    assert result.iterations > 0
