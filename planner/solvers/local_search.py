@@ -60,10 +60,12 @@ def iterated_local_search(
     neighbours: list[list[int]] | None = None,
     on_best: Callable[[float, list[list[int]]], None] | None = None,
     descent_deadline: float | None = None,
+    patience: int | None = None,
 ) -> tuple[float, bool, list[list[int]]]:
     """Best ``(score, balanced, routes)`` found by ILS from ``routes`` before ``deadline``.
 
-    The first descent may run on to ``descent_deadline`` (default ``deadline``).
+    The first descent may run on to ``descent_deadline`` (default ``deadline``); with
+    ``patience`` the search stops after that many rounds without a new best.
     """
     stats = stats if stats is not None else IlsStats()
     started = time.perf_counter() if started is None else started
@@ -79,8 +81,11 @@ def iterated_local_search(
     budget_s = max(deadline - time.perf_counter(), 1e-9)
     t0 = time.perf_counter()
     rounds = 0
+    last_best = 0
     while n >= 2:
         if max_iterations is not None and rounds >= max_iterations:
+            break
+        if patience is not None and rounds - last_best >= patience:
             break
         now = time.perf_counter()
         if now > deadline:
@@ -94,6 +99,7 @@ def iterated_local_search(
         balanced = v <= FEASIBLE_EPS
         if balanced and (best_v > FEASIBLE_EPS or s > best_s + 1e-9):
             best_s, best_v, best = s, v, state.stops()
+            last_best = rounds
             stats.history.append((time.perf_counter() - started, best_s))
             if on_best is not None:
                 on_best(best_s, best)

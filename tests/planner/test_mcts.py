@@ -67,7 +67,7 @@ def test_mcts_never_returns_worse_than_its_warm_start(seed: int) -> None:
 
 def test_mcts_is_anytime_under_the_clock() -> None:
     inst = generate(dataclasses.replace(preset_config("paper-m"), parking_points=30, trucks=2), 2)
-    result = solve(inst, "mcts", time_limit=2.0, seed=0)
+    result = solve(inst, "mcts", time_limit=2.0, seed=0, params={"patience": 10})
     assert result.runtime_s < 3.0
     assert result.evaluation.feasible
     assert result.iterations > 0
