@@ -1,8 +1,9 @@
 """The hybrid OR + RL planner: OR decides routes and stop schedules, RL flies the sorties.
 
 1. OR stage: the best available search (``mcts``, else ``heuristic``, else ``greedy``;
-   ``params['or_method']`` picks one) plans with ``or_share`` (default 0.6) of the time
-   budget. Its routes and its per-drone sortie queues are kept.
+   ``params['or_method']`` picks one) plans with the time left after loading the policy
+   and the expected flying time (25-80 % of the limit; ``params['or_share']`` fixes the
+   share). Its routes and its per-drone sortie queues are kept.
 2. RL stage: at every stop the shared-PPO policy (``rl.load_policy()``, or
    ``params['policy']``: a path or a policy object) flies that stop's sorties in the RL
    environment, with the instance's obstacles and the truck's drones
@@ -43,8 +44,10 @@ from planner.solvers.hybrid_flights import (
 
 #: OR methods tried in order; the first that is importable and runs is used.
 OR_METHODS = ("mcts", "heuristic", "greedy")
-#: Share of the time budget the OR stage gets by default.
-OR_SHARE = 0.6
+#: Bounds on the OR stage's share of the time limit, and the expected seconds of flying
+#: one sortie (measured with the shipped policy on 2 CPU cores: about 0.014 s).
+OR_SHARE_MIN, OR_SHARE_MAX = 0.25, 0.8
+RL_SECONDS_PER_SORTIE = 0.02
 _MODULES = {
     "mcts": "planner.solvers.mcts",
     "heuristic": "planner.solvers.local_search",
@@ -66,7 +69,7 @@ def solve_hybrid(
     instance
         A validated instance.
     time_limit
-        Seconds for the whole solve; the OR stage gets ``params['or_share']`` of it.
+        Seconds for the whole solve; see :func:`_or_budget` for the OR stage's part.
     seed
         Seeds the OR stage and the RL rollouts.
     params
@@ -82,10 +85,20 @@ def solve_hybrid(
     """
     started = time.perf_counter()
     params = dict(params or {})
-    share = float(params.get("or_share", OR_SHARE))
-    or_result, or_errors = _or_stage(instance, max(time_limit * share, 1e-3), seed, params)
-    info: dict[str, Any] = {
+    info: dict[str, Any] = {}
+    try:  # loaded first, so that torch's import counts against the budget
+        rl = importlib.import_module("rl")
+        policy = _policy(rl, params.get("policy"))
+    except Exception as err:  # the plan is still returned, every sortie a counted fallback
+        warnings.warn(f"hybrid: RL policy unavailable ({err}); all sorties fall back", stacklevel=2)
+        rl, policy = None, None
+        info["rl_error"] = f"{type(err).__name__}: {err}"
+    info["rl_load_s"] = time.perf_counter() - started
+    or_budget = _or_budget(instance, time_limit, info["rl_load_s"], rl is not None, params)
+    or_result, or_errors = _or_stage(instance, or_budget, seed, params)
+    info |= {
         "or_method": or_result.method,
+        "or_budget_s": or_budget,
         "or_score": or_result.score,
         "or_feasible": or_result.evaluation.feasible,
         "or_runtime_s": or_result.runtime_s,
@@ -93,14 +106,6 @@ def solve_hybrid(
     if or_errors:
         info["or_errors"] = or_errors
     rl_started = time.perf_counter()
-    try:
-        rl = importlib.import_module("rl")
-        policy = _policy(rl, params.get("policy"))
-    except Exception as err:  # the plan is still returned, every sortie a counted fallback
-        warnings.warn(f"hybrid: RL policy unavailable ({err}); all sorties fall back", stacklevel=2)
-        rl, policy = None, None
-        info["rl_error"] = f"{type(err).__name__}: {err}"
-
     fly_kw: dict[str, Any] = (
         {"retries": int(params["rl_retries"])} if "rl_retries" in params else {}
     )
@@ -145,6 +150,19 @@ def solve_hybrid(
         iterations=or_result.iterations,
         info=info,
     )
+
+
+def _or_budget(
+    instance: Instance, time_limit: float, spent: float, flying: bool, params: Mapping[str, Any]
+) -> float:
+    """Seconds for the OR stage: ``or_share`` of the limit when given, else what is left
+    after the expected flying time, between 25 % and 80 % of the limit."""
+    if "or_share" in params:
+        return max(time_limit * float(params["or_share"]), 1e-3)
+    flights = len(instance.customers) * (2 if params.get("rl_assign") else 1)
+    expected = RL_SECONDS_PER_SORTIE * flights if flying else 0.0
+    left = time_limit - spent - expected
+    return max(min(left, OR_SHARE_MAX * time_limit), OR_SHARE_MIN * time_limit, 1e-3)
 
 
 def _or_stage(
