@@ -36,7 +36,9 @@ def instances(names: list[str]) -> dict[str, Instance]:
     for name in names:
         if name.startswith("gen-"):
             pp = int(name.split("-")[1])
-            cfg = dataclasses.replace(preset_config("paper-l"), parking_points=pp, trucks=3, name=name)
+            cfg = dataclasses.replace(
+                preset_config("paper-l"), parking_points=pp, trucks=3, name=name
+            )
             out[name] = generate(cfg, 1)
         else:
             out[name] = load_instance(ROOT / "instances" / f"{name}.json")
@@ -53,14 +55,36 @@ def at(history: list[list[float]], t: float) -> float:
 
 
 def run(args: argparse.Namespace) -> dict[str, Any]:
-    results: dict[str, Any] = {"date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), "runs": []}
+    results: dict[str, Any] = {
+        "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+        "runs": [],
+    }
     for name, inst in instances(args.instances).items():
         seeds = args.seeds if name not in args.one_seed else args.seeds[:1]
         g = solve(inst, "greedy", time_limit=10, seed=0)
-        results["runs"].append({"instance": name, "method": "greedy", "seed": 0, "limit": 0.0, "score": g.score, "history": [[g.runtime_s, g.score]]})
+        results["runs"].append(
+            {
+                "instance": name,
+                "method": "greedy",
+                "seed": 0,
+                "limit": 0.0,
+                "score": g.score,
+                "history": [[g.runtime_s, g.score]],
+            }
+        )
         if inst.planning.n_parking <= args.mip_max:
             m = solve(inst, "mip", time_limit=10, seed=0)
-            results["runs"].append({"instance": name, "method": "mip", "seed": 0, "limit": 10.0, "score": m.score, "runtime": m.runtime_s, "history": [[m.runtime_s, m.score]]})
+            results["runs"].append(
+                {
+                    "instance": name,
+                    "method": "mip",
+                    "seed": 0,
+                    "limit": 10.0,
+                    "score": m.score,
+                    "runtime": m.runtime_s,
+                    "history": [[m.runtime_s, m.score]],
+                }
+            )
             print(name, "mip", round(m.score, 2), round(m.runtime_s, 1), flush=True)
         for method in ("heuristic", "mcts"):
             for seed in seeds:
@@ -68,7 +92,17 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
                     r = solve(inst, method, time_limit=limit, seed=seed)
                     assert r.evaluation.feasible, (name, method, seed)
                     hist = [[float(s), float(v)] for s, v in r.history] + [[r.runtime_s, r.score]]
-                    results["runs"].append({"instance": name, "method": method, "seed": seed, "limit": limit, "score": r.score, "iterations": r.iterations, "history": hist})
+                    results["runs"].append(
+                        {
+                            "instance": name,
+                            "method": method,
+                            "seed": seed,
+                            "limit": limit,
+                            "score": r.score,
+                            "iterations": r.iterations,
+                            "history": hist,
+                        }
+                    )
                     print(name, method, seed, limit, round(r.score, 2), r.iterations, flush=True)
     return results
 
@@ -83,7 +117,11 @@ def table(results: dict[str, Any]) -> list[dict[str, Any]]:
             mine = [r for r in runs if r["instance"] == name and r["method"] == method]
             if not mine:
                 continue
-            row: dict[str, Any] = {"instance": name, "method": method, "seeds": len({r["seed"] for r in mine})}
+            row: dict[str, Any] = {
+                "instance": name,
+                "method": method,
+                "seeds": len({r["seed"] for r in mine}),
+            }
             for t in POINTS:
                 vals = []
                 for seed in sorted({r["seed"] for r in mine}):
@@ -96,8 +134,14 @@ def table(results: dict[str, Any]) -> list[dict[str, Any]]:
                         vals.append(exact[0]["score"])
                     else:
                         longest = max(runs_s, key=lambda r: r["limit"])
-                        vals.append(at(longest["history"], t) if longest["limit"] >= t else math.nan)
-                row[f"{t:g}s"] = statistics.fmean(vals) if vals and not any(math.isnan(v) for v in vals) else math.nan
+                        vals.append(
+                            at(longest["history"], t) if longest["limit"] >= t else math.nan
+                        )
+                row[f"{t:g}s"] = (
+                    statistics.fmean(vals)
+                    if vals and not any(math.isnan(v) for v in vals)
+                    else math.nan
+                )
             rows.append(row)
     return rows
 
@@ -107,7 +151,9 @@ def markdown(rows: list[dict[str, Any]]) -> str:
     lines = [head, "|" + " --- |" * (3 + len(POINTS))]
     for r in rows:
         cells = ["—" if math.isnan(r[f"{t:g}s"]) else f"{r[f'{t:g}s']:.2f}" for t in POINTS]
-        lines.append(f"| {r['instance']} | {r['method']} | {r['seeds']} | " + " | ".join(cells) + " |")
+        lines.append(
+            f"| {r['instance']} | {r['method']} | {r['seeds']} | " + " | ".join(cells) + " |"
+        )
     return "\n".join(lines)
 
 
@@ -138,7 +184,9 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--instances", nargs="+", default=["paper-m", "paper-l", "gen-60", "gen-150"])
     ap.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
-    ap.add_argument("--one-seed", nargs="*", default=["paper-m"], help="instances run with the first seed only")
+    ap.add_argument(
+        "--one-seed", nargs="*", default=["paper-m"], help="instances run with the first seed only"
+    )
     ap.add_argument("--runs", nargs="+", type=float, default=[10.0, 60.0])
     ap.add_argument("--mip-max", type=int, default=30)
     ap.add_argument("--out", type=Path, default=ROOT / "docs" / "img")

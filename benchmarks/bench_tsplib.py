@@ -2,9 +2,10 @@
 
     .venv/bin/python benchmarks/bench_tsplib.py --seconds 10
 
-Imports each ``../shared/benchmarks/tsplib/*.tsp`` with :func:`planner.tsplib.import_tsplib`,
-solves it with ``-m heuristic`` (which hands the one-truck case to OR-Tools' guided local
-search) and prints the tour length under TSPLIB's rounded metric against the optimum.
+For each ``../shared/benchmarks/tsplib/*.tsp``: (1) the route improver of :mod:`planner.tsp`
+on TSPLIB's own problem (the rounded EUC_2D matrix), and (2) ``-m heuristic`` on the
+:func:`planner.tsplib.import_tsplib` instance, whose objective is the true Euclidean
+length; both tours are measured with the rounded metric against the published optimum.
 """
 
 from __future__ import annotations
@@ -14,7 +15,8 @@ import time
 from pathlib import Path
 
 from planner.solvers import solve
-from planner.tsplib import import_tsplib, read_tsplib_coords, tsplib_tour_length
+from planner.tsp import solve_tsp_tour
+from planner.tsplib import import_tsplib, read_tsplib_coords, tsplib_matrix, tsplib_tour_length
 
 TSPLIB = Path(__file__).resolve().parents[1].parent / "shared" / "benchmarks" / "tsplib"
 
@@ -35,19 +37,31 @@ def main() -> None:
     args = ap.parse_args()
     best = optima(args.folder)
     print(f"date: {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}")
-    print("| instance | optimum | length | gap % | seconds |")
-    print("| --- | --- | --- | --- | --- |")
+    print(
+        "| instance | optimum | tsp.py (rounded) | gap % | heuristic (Euclidean obj.) "
+        "| gap % | seconds each |"
+    )
+    print("| --- | --- | --- | --- | --- | --- | --- |")
     for path in sorted(args.folder.glob("*.tsp")):
-        inst = import_tsplib(path)
-        started = time.perf_counter()
-        result = solve(inst, "heuristic", time_limit=args.seconds, seed=0)
-        seconds = time.perf_counter() - started
         _, coords = read_tsplib_coords(path)
-        tour = [inst.parking_index[p] for p in result.solution.routes[0].stops]
-        length = tsplib_tour_length(coords, tour)
+        started = time.perf_counter()
+        tour = solve_tsp_tour(tsplib_matrix(coords), time_limit=0.97 * args.seconds, integer=True)
+        seconds = time.perf_counter() - started
+        rounded = tsplib_tour_length(coords, tour)
+        inst = import_tsplib(path)
+        result = solve(inst, "heuristic", time_limit=args.seconds, seed=0)
+        route = [inst.parking_index[p] for p in result.solution.routes[0].stops]
+        euclid = tsplib_tour_length(coords, route)
         opt = best.get(path.stem)
-        gap = "—" if opt is None else f"{100 * (length / opt - 1):.2f}"
-        print(f"| {path.stem} | {opt or '—'} | {length} | {gap} | {seconds:.1f} |", flush=True)
+
+        def gap(length: int, opt: int | None = opt) -> str:
+            return "—" if opt is None else f"{100 * (length / opt - 1):.2f}"
+
+        print(
+            f"| {path.stem} | {opt or '—'} | {rounded} | {gap(rounded)} | {euclid} "
+            f"(Euclidean {-result.score:.1f}) | {gap(euclid)} | {seconds:.1f} |",
+            flush=True,
+        )
 
 
 if __name__ == "__main__":

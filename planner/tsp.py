@@ -64,12 +64,8 @@ def solve_tsp_path(
     cost = np.rint(big * scale).astype(np.int64)
     manager = pywrapcp.RoutingIndexManager(n + 2, 1, [n], [n + 1])
     routing = pywrapcp.RoutingModel(manager)
-    matrix = cost.tolist()
-
-    def arc(i: int, j: int) -> int:
-        return int(matrix[manager.IndexToNode(i)][manager.IndexToNode(j)])
-
-    callback = routing.RegisterTransitCallback(arc)
+    # A matrix callback is evaluated in C++; a Python callback would slow GLS ~10x.
+    callback = routing.RegisterTransitMatrix(cost.tolist())
     routing.SetArcCostEvaluatorOfAllVehicles(callback)
     params = pywrapcp.DefaultRoutingSearchParameters()
     params.first_solution_strategy = routing_enums_pb2.FirstSolutionStrategy.PATH_CHEAPEST_ARC

@@ -184,13 +184,19 @@ def _solve_path(
 ) -> SolveResult:
     from planner.tsp import solve_tsp_path
 
-    order = solve_tsp_path(
-        data.travel,
-        data.from_start[0],
-        data.to_end[0],
+    # A point at the start itself (a TSPLIB tour's first city) goes first; leaving it out
+    # of the path model spares GLS a zero-length arc, which measurably slows it down.
+    at_start = [p for p in range(data.n_parking) if data.from_start[0, p] <= 1e-12]
+    rest = [p for p in range(data.n_parking) if p not in at_start[:1]]
+    idx = np.array(rest, dtype=int)
+    sub = solve_tsp_path(
+        data.travel[np.ix_(idx, idx)],
+        data.from_start[0, idx],
+        data.to_end[0, idx],
         time_limit=max(0.1, deadline - time.perf_counter()),
         seed=seed,
     )
+    order = at_start[:1] + [rest[i] for i in sub]
     state = RouteState(data, [order])
     score = state.score()
     elapsed = time.perf_counter() - started

@@ -9,7 +9,8 @@ import pytest
 
 from planner.errors import InputError
 from planner.solvers import solve
-from planner.tsplib import import_tsplib, read_tsplib_coords, tsplib_tour_length
+from planner.tsp import solve_tsp_tour
+from planner.tsplib import import_tsplib, read_tsplib_coords, tsplib_matrix, tsplib_tour_length
 
 TSPLIB = Path(__file__).resolve().parents[2].parent / "shared" / "benchmarks" / "tsplib"
 
@@ -65,6 +66,16 @@ def test_errors_name_the_file(tmp_path: Path) -> None:
 
 
 def _gap(name: str, seconds: float) -> float:
+    """Gap of :mod:`planner.tsp` on TSPLIB's own (rounded-metric) problem."""
+    optimum = _optima()[name]
+    _, coords = read_tsplib_coords(TSPLIB / f"{name}.tsp")
+    tour = solve_tsp_tour(tsplib_matrix(coords), time_limit=seconds, integer=True)
+    assert sorted(tour) == list(range(len(coords)))
+    return tsplib_tour_length(coords, tour) / optimum - 1.0
+
+
+def _solver_gap(name: str, seconds: float) -> float:
+    """Gap of ``-m heuristic`` on the imported instance (it minimises Euclidean length)."""
     optimum = _optima()[name]
     path = TSPLIB / f"{name}.tsp"
     inst = import_tsplib(path)
@@ -77,10 +88,11 @@ def _gap(name: str, seconds: float) -> float:
 
 
 def test_eil51_within_one_percent_in_ten_seconds() -> None:
-    assert _gap("eil51", 10.0) <= 0.01
+    assert _gap("eil51", 9.5) <= 0.01
+    assert _solver_gap("eil51", 5.0) <= 0.01
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["eil51", "berlin52", "eil76", "kroA100"])
 def test_tsplib_within_one_percent(name: str) -> None:
-    assert _gap(name, 10.0) <= 0.01
+    assert _gap(name, 9.5) <= 0.01
