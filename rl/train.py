@@ -72,6 +72,7 @@ class TrainConfig:
         return (
             f"planner train --scenario {self.scenario} --timesteps {self.timesteps} "
             f"--seed {self.seed} --out {self.out} --critic {self.critic}"
+            + (" --resume" if self.resume else "")
         )
 
 
@@ -159,7 +160,7 @@ def _evaluate(model: PPO, cfg: TrainConfig, episodes: int) -> list[dict[str, Any
     return rows
 
 
-def save_checkpoint(model: PPO, out: Path) -> None:
+def save_checkpoint(model: PPO, out: Path, wall_s: float | None = None) -> None:
     """Model, VecNormalize statistics and the step count under ``out/checkpoint``."""
     ck = out / "checkpoint"
     ck.mkdir(parents=True, exist_ok=True)
@@ -167,7 +168,10 @@ def save_checkpoint(model: PPO, out: Path) -> None:
     env = model.get_env()
     if isinstance(env, VecNormalize):
         env.save(str(ck / "vecnormalize.pkl"))
-    (ck / "state.json").write_text(json.dumps({"timesteps": int(model.num_timesteps)}))
+    state: dict[str, float] = {"timesteps": int(model.num_timesteps)}
+    if wall_s is not None:
+        state["wall_s"] = round(wall_s, 1)
+    (ck / "state.json").write_text(json.dumps(state))
 
 
 def _options_dict(opt: EnvOptions) -> dict[str, Any]:
@@ -194,6 +198,8 @@ def train(config: TrainConfig) -> TrainResult:
     venv = DroneVecEnv(copies, cfg.options, seed=cfg.seed)
     ck = out / "checkpoint"
     history: dict[str, list[Any]] = {"curve": [], "evaluations": []}
+    prior_wall = 0.0
+    commands: list[str] = []
     if cfg.resume:
         if not (ck / "model.zip").exists():
             raise InputError("no checkpoint to resume from", field="resume", id=str(ck))
@@ -202,6 +208,11 @@ def train(config: TrainConfig) -> TrainResult:
         old = out / "curve.json"
         if old.exists():
             history = json.loads(old.read_text())
+        state = json.loads((ck / "state.json").read_text())
+        side = out / "policy.json"
+        before = json.loads(side.read_text()) if side.exists() else {}
+        prior_wall = float(state.get("wall_s", before.get("wall_s", 0.0)))
+        commands = list(before.get("commands", [before["command"]] if "command" in before else []))
     else:
         env = VecNormalize(venv, norm_obs=False, norm_reward=True, gamma=cfg.gamma)
         model = PPO(
@@ -243,8 +254,8 @@ def train(config: TrainConfig) -> TrainResult:
             )
     except KeyboardInterrupt:
         interrupted = True
-    wall = time.perf_counter() - start
-    save_checkpoint(model, out)
+    wall = prior_wall + time.perf_counter() - start
+    save_checkpoint(model, out, wall)
     (out / "curve.json").write_text(json.dumps(history))
     final: list[dict[str, Any]] = []
     if not interrupted and cfg.final_eval_episodes > 0:
@@ -254,6 +265,7 @@ def train(config: TrainConfig) -> TrainResult:
     env.save(str(out / "vecnormalize.pkl"))
     sidecar = {
         "command": cfg.command(),
+        "commands": [*commands, cfg.command()],
         "scenario": cfg.scenario,
         "critic": cfg.critic,
         "seed": cfg.seed,
@@ -274,21 +286,28 @@ def train(config: TrainConfig) -> TrainResult:
     )
 
 
-def plot_curve(run_dirs: list[str | Path], png: str | Path) -> None:
-    """Reward curve PNG (episode return vs agent-steps) of one or more training runs."""
+def plot_curve(runs: list[str | Path], png: str | Path) -> None:
+    """Reward curve PNG (team episode return vs agent-steps) of training runs.
+
+    Each entry of ``runs`` is a run directory or a ``curve.json`` file (the shipped policies
+    keep theirs as ``rl/policies/<name>.curve.json``).
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(6, 3.5), dpi=100)
-    for d in run_dirs:
-        hist = json.loads((Path(d) / "curve.json").read_text())
+    fig, ax = plt.subplots(figsize=(6.5, 3.8), dpi=100)
+    for d in runs:
+        p = Path(d)
+        f = p / "curve.json" if p.is_dir() else p
+        hist = json.loads(f.read_text())
         xs = [c["timesteps"] for c in hist["curve"]]
         ys = [c["episode_reward"] for c in hist["curve"]]
-        ax.plot(xs, ys, label=Path(d).name)
+        label = p.name if p.is_dir() else p.name.removesuffix(".curve.json")
+        ax.plot(xs, ys, label=label)
     ax.set_xlabel("agent-steps")
-    ax.set_ylabel("mean episode return (team)")
+    ax.set_ylabel("mean team episode return")
     ax.grid(alpha=0.3)
     ax.legend()
     fig.tight_layout()

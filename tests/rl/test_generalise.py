@@ -1,0 +1,33 @@
+"""One shipped policy flies other drone and customer counts than it was trained on."""
+
+from __future__ import annotations
+
+import json
+
+from rl.config import ScenarioConfig
+from rl.evaluate import evaluate_controller
+from rl.policy import POLICY_DIR, load_policy
+from rl.scripted import PolicyController
+
+
+def test_paper_s_policy_flies_more_drones_and_customers() -> None:
+    path = POLICY_DIR / "paper-s.zip"
+    meta = json.loads(path.with_suffix(".json").read_text())
+    assert meta["scenario"] == "paper-s"  # trained with 4 drones and 6 customers only
+    pol = load_policy(path)
+    ctl = PolicyController(pol)
+    m = evaluate_controller(ctl, "paper-m", episodes=2, options=pol.options)
+    assert m.drones == 8 and m.customers == 12
+    assert m.delivered_pct >= 75.0
+    big = ScenarioConfig("n20", 20, 30, 5, 300, customer_sigma_km=1.2)
+    row = evaluate_controller(ctl, big, episodes=1, options=pol.options)
+    assert row.delivered_pct >= 60.0
+    assert row.battery_losses <= 2.0
+
+
+def test_default_policy_is_shipped_with_sidecar() -> None:
+    pol = load_policy()
+    for key in ("command", "seed", "timesteps", "wall_s", "evaluation"):
+        assert key in pol.meta
+    assert pol.meta["command"].startswith("planner train ")
+    assert pol.meta["evaluation"] and pol.meta["evaluation"][0]["episodes"] == 100
