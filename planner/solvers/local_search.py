@@ -35,6 +35,8 @@ from planner.solvers.greedy import solve_greedy
 
 #: Nearest parking points considered per stop by the local search.
 NEIGHBOURS = 12
+#: Share of the time the one-truck path case gives OR-Tools before our ILS polishes.
+TSP_SHARE = 0.5
 #: Initial acceptance threshold as a fraction of |best score| (shrinks to 0).
 ACCEPT_FRACTION = 0.002
 
@@ -132,14 +134,16 @@ def solve_heuristic(
     """Greedy start, then iterated local search (see the module docstring).
 
     ``params``: ``max_iterations`` (ILS rounds; makes the run deterministic),
-    ``neighbours`` (granularity, default 12).
+    ``neighbours`` (granularity, default 12), ``tsp`` (False: use the ILS even on the
+    one-truck path case instead of OR-Tools).
     """
     started = time.perf_counter()
     params = dict(params or {})
     data = instance.planning
     deadline = started + 0.97 * time_limit
     max_iter = params.get("max_iterations")
-    if is_path_problem(instance) and data.n_parking > 3 and max_iter is None:
+    use_tsp = bool(params.get("tsp", True))
+    if use_tsp and is_path_problem(instance) and data.n_parking > 3 and max_iter is None:
         return _solve_path(instance, data, started, deadline, seed)
     greedy = solve_greedy(instance, time_limit=max(0.05, 0.1 * time_limit), seed=seed)
     routes = routes_of(data, greedy.solution)
@@ -182,6 +186,7 @@ def routes_of(data: PlanData, solution: Any) -> list[list[int]]:
 def _solve_path(
     instance: Instance, data: PlanData, started: float, deadline: float, seed: int
 ) -> SolveResult:
+    """One truck, length-only score: OR-Tools GLS for half the time, then our ILS from it."""
     from planner.tsp import solve_tsp_path
 
     # A point at the start itself (a TSPLIB tour's first city) goes first; leaving it out
@@ -189,18 +194,23 @@ def _solve_path(
     at_start = [p for p in range(data.n_parking) if data.from_start[0, p] <= 1e-12]
     rest = [p for p in range(data.n_parking) if p not in at_start[:1]]
     idx = np.array(rest, dtype=int)
+    half = TSP_SHARE * (deadline - time.perf_counter())
     sub = solve_tsp_path(
         data.travel[np.ix_(idx, idx)],
         data.from_start[0, idx],
         data.to_end[0, idx],
-        time_limit=max(0.1, deadline - time.perf_counter()),
+        time_limit=max(0.1, half),
         seed=seed,
     )
     order = at_start[:1] + [rest[i] for i in sub]
-    state = RouteState(data, [order])
-    score = state.score()
-    elapsed = time.perf_counter() - started
-    solution = build_solution(data, [order], method="heuristic")
+    gls_score = RouteState(data, [order]).score()
+    stats = IlsStats(history=[(time.perf_counter() - started, gls_score)])
+    score, _, best = iterated_local_search(
+        data, [order], np.random.default_rng(seed), deadline=deadline, started=started, stats=stats
+    )
+    if score < gls_score:
+        score, best = gls_score, [order]
+    solution = build_solution(data, best, method="heuristic")
     return make_result(
         instance,
         solution,
@@ -208,7 +218,7 @@ def _solve_path(
         seed=seed,
         started=started,
         claimed_score=score,
-        iterations=1,
-        history=((elapsed, score),),
-        info={"tsp": "ortools-gls", "finite": math.isfinite(score)},
+        iterations=stats.rounds,
+        history=tuple(stats.history),
+        info={"tsp": "ortools-gls+ils", "gls_score": gls_score, "finite": math.isfinite(score)},
     )
