@@ -195,6 +195,10 @@ def test_hybrid_with_shipped_policy_is_feasible(name: str) -> None:
     assert ev.feasible, ev.violations
     assert all(s.path is not None and len(s.path) >= 2 for s in result.solution.sorties)
     assert result.info["rl_sorties"] + result.info["fallbacks"] == len(inst.customers)
+    assert result.info["rl_sorties"] >= 0.9 * len(inst.customers)  # the policy really flies
+    for s in result.solution.sorties:
+        if s.extra.get("rl"):
+            assert s.flight_min is not None and s.flight_min <= inst.drone.max_flight_min + 1e-6
 
 
 class HoverPolicy:
