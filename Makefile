@@ -21,7 +21,7 @@ $(STAMP): pyproject.toml
 
 demo: setup
 	@mkdir -p out
-	$(BIN)/planner solve instances/paper-m.json -o out/paper-m.solution.json --plot out/paper-m.png
+	$(BIN)/planner solve instances/paper-m.json -m hybrid --time-limit 15 -o out/paper-m.solution.json --plot out/paper-m.png
 	@echo "wrote out/paper-m.solution.json and out/paper-m.png"
 
 lint: setup

@@ -43,7 +43,7 @@ SOLVERS: dict[str, Solver] = {
     "hybrid": _lazy("planner.solvers.hybrid", "solve_hybrid"),
 }
 
-DEFAULT_METHOD = "greedy"
+DEFAULT_METHOD = "hybrid"
 
 
 def solve(
