@@ -12,16 +12,19 @@ floating point so the returned plan is the true optimum (``docs/mip.md``).
 
 from __future__ import annotations
 
+import math
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any
 
+import numpy as np
 from ortools.sat.python import cp_model
 
 from planner.bound import relaxation_bound
 from planner.instance import Instance
 from planner.plan import PlanData, build_solution
 from planner.result import SolveResult, make_result
+from planner.scheduling import Queues, schedule_times
 from planner.solvers.greedy import solve_greedy
 from planner.solvers.mip_model import Candidates, MipModel, Plan, build_candidates, plan_score
 
@@ -64,70 +67,53 @@ def solve_mip(
     opts = dict(params or {})
     data = instance.planning
     greedy = solve_greedy(instance, time_limit=max(0.05, 0.05 * time_limit), seed=seed)
-    cands = build_candidates(data, same_duration=opts.get("same_duration"))
-    relax = relaxation_bound(data, cands)
-    model = MipModel(data, cands, scale=opts.get("scale"))
-    hint_plan = _greedy_plan(data, cands, greedy)
-    if opts.get("hint", True) and hint_plan is not None:
-        model.hint(hint_plan)
+    balanced = instance.balance_tolerance is not None and data.n_trucks >= 2
+    forced = opts.get("same_duration")
+    # Phase "pareto": Pareto schedules; under a time balance with padding as relaxation.
+    # Phase "full": one schedule per distinct duration, needed only when phase 1's optimum
+    # leans on padding (a longer stop) to meet the balance.
+    phases = [forced] if forced is not None else ([False, True] if balanced else [False])
 
     def left() -> float:
         return time_limit - (time.perf_counter() - started)
 
-    best: tuple[float, Plan] | None = None
-    if hint_plan is not None and greedy.evaluation.feasible:
-        best = (plan_score(data, cands, hint_plan)[0], hint_plan)
-    proven = infeasible = False
-    cp_bound: float | None = None
-    info: dict[str, Any] = {"scale": model.scale, "obj_scale": model.k, "eps": model.eps}
-    info["exact_candidates"] = cands.exact
-    info["candidates"] = sum(len(c) for c in cands.by_stop.values())
-    for _round in range(5):
-        if left() <= 0.05:
+    run = _Run(data, seed, opts, left)
+    info: dict[str, Any] = {}
+    cands = build_candidates(data, same_duration=phases[0])
+    relax = relaxation_bound(data, cands)
+    run.offer_greedy(cands, greedy)
+    for i, same in enumerate(phases):
+        if i:
+            cands = build_candidates(data, same_duration=same)
+        padding = balanced and not same and forced is None
+        model = MipModel(data, cands, scale=opts.get("scale"), padding=padding)
+        info.update(scale=model.scale, obj_scale=model.k, eps=model.eps)
+        info.update(exact_candidates=cands.exact, phase=i + 1, padding=padding)
+        info["candidates"] = sum(len(c) for c in cands.by_stop.values())
+        exact = cands.exact and (same or not balanced or padding)
+        t_phase = time.perf_counter()
+        done = run.phase(model, cands, exact, info)
+        info.setdefault("phase_s", []).append(round(time.perf_counter() - t_phase, 3))
+        if done or left() <= 0.05:
             break
-        solver = _solver(left(), seed, int(opts.get("workers", WORKERS)), bool(opts.get("log")))
-        status = solver.solve(model.model)
-        info["cp_status"] = solver.status_name(status)
-        if status == cp_model.INFEASIBLE:
-            infeasible = best is None and cands.exact
-            proven = best is not None and cands.exact
-            break
-        if status not in (cp_model.OPTIMAL, cp_model.FEASIBLE):
-            break
-        j_star = round(solver.objective_value)
-        cp_bound = model.score_of(solver.best_objective_bound) + model.eps
-        found = [model.extract(solver)]
-        if status == cp_model.OPTIMAL and left() > 0.05:
-            found += model.enumerate_window(j_star, left(), int(opts.get("polish_cap", POLISH_CAP)))
-        scored = [(plan_score(data, cands, p), p) for p in found]
-        feasible = [(s, p) for (s, ok), p in scored if ok]
-        for s, p in feasible:
-            if best is None or (s, _key(p)) > (best[0], _key(best[1])):
-                best = (s, p)
-        if status != cp_model.OPTIMAL:
-            break
-        if best is not None and best[0] >= model.score_of(j_star) - model.eps - 1e-12:
-            proven = cands.exact and not model.window_capped
-            break
-        model.forbid([p for (_, ok), p in scored if not ok])  # float-infeasible: exclude
-    bound = relax if cp_bound is None or not cands.exact else min(relax, cp_bound)
-    if proven and best is not None:
-        bound = best[0]
-    info["cp_bound"] = cp_bound
+    bound = relax if run.cp_bound is None else min(relax, run.cp_bound)
+    if run.proven and run.best is not None:
+        bound = run.best[0]
+    info["cp_bound"] = run.cp_bound
     info["relaxation_bound"] = relax
-    if best is None:
+    if run.best is None:
         return make_result(
             instance,
             greedy.solution,
             method="mip",
             seed=seed,
             started=started,
-            proven_infeasible=infeasible,
-            bound=None if infeasible else bound,
+            proven_infeasible=run.infeasible,
+            bound=None if run.infeasible else bound,
             info=info,
         )
-    score, plan = best
-    solution = build_solution(data, plan.routes, method="mip", schedules=plan.queues(cands))
+    score, routes, queues = run.best
+    solution = build_solution(data, routes, method="mip", schedules=queues)
     return make_result(
         instance,
         solution,
@@ -135,15 +121,104 @@ def solve_mip(
         seed=seed,
         started=started,
         claimed_score=score,
-        proven_optimal=proven,
+        proven_optimal=run.proven,
         bound=bound,
         info=info,
     )
 
 
-def _key(plan: Plan) -> tuple[Any, ...]:
+Best = tuple[float, tuple[tuple[int, ...], ...], dict[tuple[int, int], Queues]]
+
+
+class _Run:
+    """State across phases: the best float-feasible plan, bounds, proofs."""
+
+    def __init__(
+        self, data: PlanData, seed: int, opts: dict[str, Any], left: Callable[[], float]
+    ) -> None:
+        self.data, self.seed, self.opts, self.left = data, seed, opts, left
+        self.best: Best | None = None
+        self.cp_bound: float | None = None
+        self.proven = self.infeasible = False
+        self.upper: tuple[float, float] | None = None  # (scaled objective cap, its scale)
+
+    def offer(self, cands: Candidates, plan: Plan) -> None:
+        score, ok = plan_score(self.data, cands, plan)
+        if not ok:
+            return
+        key = (score, _key(plan.routes))
+        if self.best is None or key > (self.best[0], _key(self.best[1])):
+            self.best = (score, plan.routes, plan.queues(cands))
+
+    def offer_greedy(self, cands: Candidates, greedy: SolveResult) -> None:
+        plan = _greedy_plan(self.data, cands, greedy)
+        if plan is not None and greedy.evaluation.feasible:
+            self.offer(cands, plan)
+
+    def hint_plan(self, cands: Candidates) -> Plan | None:
+        """The best plan so far in ``cands``' indices (schedules matched by timing)."""
+        if self.best is None:
+            return None
+        _, routes, queues = self.best
+        choice = {}
+        for (v, p), q in queues.items():
+            dur, off = schedule_times(
+                self.data.stops[p].flight_min, self.data.instance.drone.handling_min, q
+            )
+            for i, c in enumerate(cands.of(v, p)):
+                if abs(c.duration - dur) < 1e-12 and np.allclose(
+                    c.offsets, off, rtol=0, atol=1e-12
+                ):
+                    choice[(v, p)] = i
+        return Plan(routes, choice)
+
+    def phase(self, model: MipModel, cands: Candidates, exact: bool, info: dict[str, Any]) -> bool:
+        """Solve one model; True when the result is final (proven, infeasible or out of time)."""
+        hint = self.hint_plan(cands)
+        if self.opts.get("hint", True) and hint is not None:
+            model.hint(hint)
+        if self.upper is not None and self.upper[1] == model.k * model.scale:
+            model.model.add(model.objective <= math.ceil(self.upper[0]))  # phase 1's bound
+        for _round in range(5):
+            if self.left() <= 0.05:
+                return True
+            workers = int(self.opts.get("workers", WORKERS))
+            solver = _solver(self.left(), self.seed, workers, bool(self.opts.get("log")))
+            status = solver.solve(model.model)
+            info["cp_status"] = solver.status_name(status)
+            if status == cp_model.INFEASIBLE:
+                # model is a relaxation of the remaining plans: nothing better exists
+                self.infeasible = self.best is None and cands.exact
+                self.proven = self.best is not None and cands.exact
+                return True
+            if status not in (cp_model.OPTIMAL, cp_model.FEASIBLE):
+                return True
+            j_star = round(solver.objective_value)
+            if cands.exact:
+                b = model.score_of(solver.best_objective_bound) + model.eps
+                self.cp_bound = b if self.cp_bound is None else min(self.cp_bound, b)
+            found = [model.extract(solver)]
+            if status == cp_model.OPTIMAL and self.left() > 0.05:
+                cap = int(self.opts.get("polish_cap", POLISH_CAP))
+                found += model.enumerate_window(j_star, self.left(), cap)
+            for plan in found:
+                self.offer(cands, plan)
+            if status != cp_model.OPTIMAL:
+                return True
+            target = model.score_of(j_star) - model.eps - 1e-12
+            if self.best is not None and self.best[0] >= target:
+                self.proven = exact
+                return exact
+            if model.padding:  # the optimum needs a longer stop: go to the full model
+                self.upper = (float(solver.best_objective_bound), model.k * model.scale)
+                return False
+            model.forbid([p for p in found if not plan_score(self.data, cands, p)[1]])
+        return False
+
+
+def _key(routes: tuple[tuple[int, ...], ...]) -> tuple[Any, ...]:
     """Deterministic tie-break between plans of equal score (smaller routes first)."""
-    return tuple(tuple(-p for p in r) for r in plan.routes)
+    return tuple(tuple(-p for p in r) for r in routes)
 
 
 def _solver(limit: float, seed: int, workers: int, log: bool) -> cp_model.CpSolver:

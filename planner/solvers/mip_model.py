@@ -156,7 +156,14 @@ def _rational_scale(values: list[float], max_den: int = 10**7) -> int | None:
 class MipModel:
     """The CP-SAT model of one instance; see the module docstring for the scaling."""
 
-    def __init__(self, data: PlanData, cands: Candidates, *, scale: float | None = None) -> None:
+    def __init__(
+        self,
+        data: PlanData,
+        cands: Candidates,
+        *,
+        scale: float | None = None,
+        padding: bool = False,
+    ) -> None:
         self.data, self.cands = data, cands
         inst = data.instance
         w = inst.objective
@@ -213,6 +220,7 @@ class MipModel:
         self.t = [m.new_int_var(0, hi, f"T{v}") for v in range(n_v)]
         self.arcs: list[dict[tuple[int, int], cp_model.IntVar]] = []
         self.route_rows: list[list[tuple[cp_model.IntVar, int]]] = []
+        self.costs: list[dict[tuple[int, int], int]] = []
         for v in range(n_v):
             arcs: dict[tuple[int, int], cp_model.IntVar] = {}
             if n_p == 0:
@@ -245,6 +253,7 @@ class MipModel:
                 costs[(p + 1, 0)] = float(data.to_end[v, p])
                 for q in range(n_p):
                     costs[(p + 1, q + 1)] = float(data.travel[p, q])
+            self.costs.append({key: ticks(c) for key, c in costs.items()})
             route = [(lit, ticks(costs[key])) for key, lit in arcs.items()]
             for p in range(n_p):
                 route += [
@@ -264,9 +273,11 @@ class MipModel:
         cd, cm = round(w.delivery_time * k), round(w.makespan * k)
         obj: list[cp_model.LinearExpr] = []
         i = 0
+        self.delivery: list[cp_model.LinearExpr] = []
         for p, stop in enumerate(data.stops):
             for j in range(len(stop.customers)):
                 c_k = self.a[p] + off[p][j]
+                self.delivery.append(c_k)
                 if cr[i]:
                     max_off = max(float(c.offsets[j]) for v in range(n_v) for c in cands.of(v, p))
                     if cands.arrive_hi + max_off > horizon:
@@ -288,6 +299,8 @@ class MipModel:
             obj.append(-cm * t_max)
         self.objective = sum(obj) if obj else cp_model.LinearExpr.constant(0)
         m.maximize(self.objective)
+        if n_p and n_jobs:
+            self._latency_flow([c + cd for c in cr] if any(cr) or cd else [1] * n_jobs, ticks)
 
         # error bound and balance
         e_tr = err(data.travel.ravel().tolist())
@@ -307,15 +320,78 @@ class MipModel:
         self.eps = float(eps) * (1 + 1e-9) + 1e-12
         self.flight_const = w.flight_time * sum(float(np.sum(s.flight_min)) for s in data.stops)
         tol = inst.balance_tolerance
+        self.padding: list[cp_model.IntVar] = []
         if tol is not None and n_v >= 2:
             den = 10**6
             num = math.ceil((1.0 + tol) * den)
             slack = math.ceil(den * ((2.0 + tol) * e_t + 1e-6) * self.scale) + den
+            t_bal: list[cp_model.LinearExprT] = list(self.t)
+            if padding:
+                t_bal = [self.t[v] + self._pad(v, ticks) for v in range(n_v)]
             for u in range(n_v):
                 for v in range(n_v):
                     if u != v:
-                        m.add(den * self.t[u] <= num * self.t[v] + slack)
+                        m.add(den * self.t[u] <= num * t_bal[v] + slack)
         self.window_capped = False
+
+    def _pad(self, v: int, ticks: Callable[[float], int]) -> cp_model.IntVar:
+        """Relaxation: idle time a longer (non-Pareto) schedule could add to route ``v``.
+
+        Any schedule lasts at most the stop's total busy time (one drone does all), so a
+        plan with longer stops maps to a Pareto plan plus this much padding, counted in
+        the balance only (its makespan and deliveries are no worse).
+        """
+        h = self.data.instance.drone.handling_min
+        terms = []
+        for p, stop in enumerate(self.data.stops):
+            longest = ticks(float(np.sum(stop.flight_min + h)))
+            for zi, c in zip(self.z[(v, p)], self.cands.of(v, p), strict=True):
+                terms.append((zi, max(0, longest - ticks(c.duration))))
+        hi = sum(b for _, b in terms)
+        u = self.model.new_int_var(0, hi, f"pad{v}")
+        self.model.add(
+            u <= cp_model.LinearExpr.weighted_sum([a for a, _ in terms], [b for _, b in terms])
+        )
+        self.padding.append(u)
+        return u
+
+    def _latency_flow(self, wt: list[int], ticks: Callable[[float], int]) -> None:
+        """Redundant, LP-strong identity for ``sum_k wt_k a_k`` (a single-commodity flow).
+
+        ``g[v, i, j]`` is the weight of the customers served at ``j`` and after on truck
+        ``v``'s route; then the weighted sum of the customers' stop arrival times is
+        ``sum_arcs cost g + sum_stops dur * (weight after)``, with the weight after a
+        stop split by its chosen schedule so that the product stays linear.
+        """
+        m, data, cands = self.model, self.data, self.cands
+        n_p = data.n_parking
+        first = np.cumsum([0] + [len(s.customers) for s in data.stops])
+        w_p = [sum(wt[first[p] : first[p + 1]]) for p in range(n_p)]
+        total = sum(w_p)
+        if total <= 0:
+            return
+        rhs: list[cp_model.LinearExprT] = []
+        for v, arcs in enumerate(self.arcs):
+            g = {}
+            for (i, j), lit in arcs.items():
+                if j == 0:
+                    continue
+                g[(i, j)] = m.new_int_var(0, total, f"g{v}_{i}_{j}")
+                m.add(g[(i, j)] <= total * lit)
+                m.add(g[(i, j)] >= w_p[j - 1] * lit)
+                rhs.append(self.costs[v][(i, j)] * g[(i, j)])
+            for p in range(n_p):
+                inflow = sum(g[(i, j)] for (i, j) in g if j == p + 1)
+                outflow = sum(g[(i, j)] for (i, j) in g if i == p + 1)
+                m.add(inflow - outflow == w_p[p] * self.x[v][p])
+                hs: list[cp_model.IntVar] = []
+                for zi, c in zip(self.z[(v, p)], cands.of(v, p), strict=True):
+                    h = m.new_int_var(0, total, f"h{v}_{p}_{len(hs)}")
+                    m.add(h <= total * zi)
+                    hs.append(h)
+                    rhs.append(ticks(c.duration) * h)
+                m.add(outflow == sum(hs))
+        m.add(sum(w_p[p] * self.a[p] for p in range(n_p)) == sum(rhs))
 
     def _break_symmetry(self) -> None:
         """Identical trucks (start, end, drones): the first one takes the lowest stop."""
@@ -377,6 +453,8 @@ class MipModel:
         m2.clear_objective()
         m2.clear_hints()
         m2.add(self.objective >= j_star - width)
+        for u in self.padding:  # only plans that meet the balance as they are
+            m2.add(u == 0)
         found: list[Plan] = []
         outer = self
 
