@@ -15,6 +15,7 @@ value functions over the possible arrival times, exactly (see ``docs/mip.md``).
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
@@ -30,6 +31,10 @@ Floats = Sequence[float] | npt.NDArray[np.float64]
 MAX_PARTITIONS = 30_000
 #: Orders x grid points evaluated per block in the clipped case before falling back.
 MAX_ORDER_WORK = 4_000_000
+#: Schedules x jobs x grid points evaluated per stop before falling back.
+MAX_VALUE_WORK = 8_000_000
+#: Largest stop compared exactly with the reward clip (its kink grid has n 2^(n-1) points).
+MAX_CLIPPED_JOBS = 10
 
 
 @dataclass(frozen=True)
@@ -190,6 +195,9 @@ def candidate_schedules(
         return [make_schedule(flight, handling_min, (), w_lin)], True
     drones = max(1, drones)
     exact = count_partitions(n, drones) <= max_partitions
+    if np.isfinite(value.horizon) and (n > MAX_CLIPPED_JOBS or not exact):
+        exact = False  # too large for exact clipped comparison: linear Smith orders only
+        value = dataclasses.replace(value, horizon=np.inf, grid=np.array([0.0]))
     parts: Iterator[list[list[int]]] | list[list[list[int]]]
     parts = set_partitions(n, drones) if exact else _heuristic_partitions(busy, drones, w_lin)
     cache: dict[tuple[int, ...], tuple[list[tuple[int, ...]], bool]] = {}
@@ -204,10 +212,12 @@ def candidate_schedules(
             exact = exact and ok
             choices.append(orders)
         for combo in itertools.product(*choices):
-            queues = tuple(combo) + ((),) * (drones - len(combo))
-            items.append(queues)
+            items.append(tuple(combo) + ((),) * (drones - len(combo)))
+        if len(items) * n * len(value.grid) > MAX_VALUE_WORK:
+            exact = False  # keep what we have: heuristic from here on
+            break
     out = [make_schedule(flight, handling_min, q, w_lin) for q in items]
-    vals = np.array([value.total(s.offsets) for s in out])
+    vals = value.total(np.array([s.offsets for s in out]))
     keep = _nondominated([s.duration for s in out], vals, same_duration)
     return sorted((out[i] for i in keep), key=lambda s: (s.duration, s.weighted_offsets)), exact
 
@@ -237,7 +247,7 @@ def _kink_grid(flight: np.ndarray, h: float, horizon: float, lo: float, hi: floa
     busy = flight + h
     n = len(flight)
     points = [lo, hi]
-    if n <= 14:
+    if n <= MAX_CLIPPED_JOBS:
         sums = np.zeros(1)
         for b in busy:
             sums = np.concatenate([sums, sums + b])
@@ -273,22 +283,31 @@ def _block_orders(
 
 def _nondominated(durations: Floats, vals: np.ndarray, same_duration: bool) -> list[int]:
     """Indices of rows not dominated: shorter-or-equal (or equal) duration, >= values."""
-    dur = np.asarray(durations, dtype=float)
-    order = sorted(
-        range(len(dur)), key=lambda i: (round(float(dur[i]), 9), -float(vals[i].sum()), i)
-    )
+    dur = np.round(np.asarray(durations, dtype=float), 9)
+    vals = np.asarray(vals, dtype=float).reshape(len(dur), -1)
+    total = vals.sum(axis=1)
+    order = sorted(range(len(dur)), key=lambda i: (float(dur[i]), -float(total[i]), i))
     kept: list[int] = []
+    if vals.shape[1] == 1:  # one value per schedule: a sweep
+        best = -np.inf
+        last = None
+        for i in order:
+            v = float(vals[i, 0])
+            tol = 1e-11 * max(1.0, abs(v))
+            if same_duration:
+                if dur[i] != last:
+                    kept.append(i)
+                    last = dur[i]
+            elif v > best + tol:
+                kept.append(i)
+                best = v
+        return kept
     for i in order:
         tol = 1e-11 * max(1.0, float(np.abs(vals[i]).max()))
-        dominated = False
-        for j in kept:
-            if same_duration and abs(dur[j] - dur[i]) > 1e-9:
-                continue
-            if dur[j] <= dur[i] + 1e-9 and bool(np.all(vals[j] >= vals[i] - tol)):
-                dominated = True
-                break
-        if not dominated:
-            kept.append(i)
+        rows = [j for j in kept if not same_duration or dur[j] == dur[i]]
+        if rows and bool(np.any(np.all(vals[rows] >= vals[i] - tol, axis=1))):
+            continue
+        kept.append(i)
     return kept
 
 

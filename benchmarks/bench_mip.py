@@ -1,0 +1,91 @@
+"""MIP benchmarks (run by hand): time to proven optimality vs size, and mip vs greedy.
+
+Usage::
+
+    .venv/bin/python benchmarks/bench_mip.py [--sizes 4,6,8,10,12,14] [--seeds 3]
+        [--limit 60] [--scores]
+
+Part 1 generates ``paper-s`` instances with ``parking_points`` replaced (two trucks, two
+drones each, 2-4 customers per stop) and solves each with ``time_limit=limit``; it prints
+the median time to proven optimality per size (a run that does not prove counts as the
+limit) and stops growing once no seed of a size was proved. Part 2 (``--scores``) runs
+greedy, mip at 10 s and mip at 60 s on ``instances/paper-{s,m,l}.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import statistics
+import subprocess
+import time
+from pathlib import Path
+
+from planner.generate import generate, preset_config
+from planner.io import load_instance
+from planner.result import Status
+from planner.solvers.greedy import solve_greedy
+from planner.solvers.mip import solve_mip
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def size_table(sizes: list[int], seeds: int, limit: float) -> None:
+    print("| parking points | customers (per seed) | proved | median s | times s |")
+    print("| --- | --- | --- | --- | --- |")
+    for n in sizes:
+        config = dataclasses.replace(preset_config("paper-s"), parking_points=n)
+        times, customers, proved = [], [], 0
+        for seed in range(seeds):
+            inst = generate(config, seed)
+            customers.append(len(inst.customers))
+            start = time.perf_counter()
+            res = solve_mip(inst, time_limit=limit, seed=0)
+            took = time.perf_counter() - start
+            ok = res.status is Status.OPTIMAL
+            proved += ok
+            times.append(took if ok else limit)
+        med = statistics.median(times)
+        cust = "/".join(map(str, customers))
+        print(
+            f"| {n} | {cust} | {proved}/{seeds} | {med:.1f} | {', '.join(f'{t:.1f}' for t in times)} |",
+            flush=True,
+        )
+        if proved == 0:
+            break
+
+
+def score_table() -> None:
+    print("| instance | greedy | mip 10 s | bound 10 s | mip 60 s | bound 60 s | status 60 s |")
+    print("| --- | --- | --- | --- | --- | --- | --- |")
+    for name in ("paper-s", "paper-m", "paper-l"):
+        inst = load_instance(ROOT / "instances" / f"{name}.json")
+        g = solve_greedy(inst, time_limit=10, seed=0)
+        a = solve_mip(inst, time_limit=10, seed=0)
+        b = solve_mip(inst, time_limit=60, seed=0)
+        print(
+            f"| {name} | {g.score:.3f} | {a.score:.3f} | {a.bound:.3f} | {b.score:.3f} "
+            f"| {b.bound:.3f} | {b.status.value} |",
+            flush=True,
+        )
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--sizes", default="4,6,8,10,12,14")
+    ap.add_argument("--seeds", type=int, default=3)
+    ap.add_argument("--limit", type=float, default=60.0)
+    ap.add_argument("--scores", action="store_true")
+    ap.add_argument("--no-sizes", action="store_true")
+    args = ap.parse_args()
+    date = subprocess.run(["date", "-u"], capture_output=True, text=True).stdout.strip()
+    print(f"machine: 2-core CPU (shared); date: {date}\n")
+    if not args.no_sizes:
+        size_table([int(s) for s in args.sizes.split(",")], args.seeds, args.limit)
+        print()
+    if args.scores:
+        score_table()
+
+
+if __name__ == "__main__":
+    main()
