@@ -47,10 +47,8 @@ def size_table(sizes: list[int], seeds: int, limit: float) -> None:
             times.append(took if ok else limit)
         med = statistics.median(times)
         cust = "/".join(map(str, customers))
-        print(
-            f"| {n} | {cust} | {proved}/{seeds} | {med:.1f} | {', '.join(f'{t:.1f}' for t in times)} |",
-            flush=True,
-        )
+        shown = ", ".join(f"{t:.1f}" for t in times)
+        print(f"| {n} | {cust} | {proved}/{seeds} | {med:.1f} | {shown} |", flush=True)
         if proved == 0:
             break
 
