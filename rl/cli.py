@@ -19,13 +19,23 @@ EVAL_METHODS = ("ppo", "ippo", "scripted", "random")
 
 
 def default_policy_path(scenario: str, critic: str = "central") -> Path | None:
-    """The shipped policy used for ``scenario``: ``paper-s`` for S, ``mixed`` otherwise."""
+    """The shipped policy used for ``scenario``.
+
+    Central critic: ``paper-s`` for paper-s, ``mixed`` otherwise. Local critic (IPPO):
+    ``<that>-ippo`` when shipped, else ``paper-s-ippo``.
+    """
     from rl.policy import POLICY_DIR
 
     base = "paper-s" if scenario == "paper-s" else "mixed"
-    name = base if critic == "central" else f"{base}-ippo"
-    p = POLICY_DIR / f"{name}.zip"
-    return p if p.exists() else None
+    if critic == "central":
+        names = [base, "paper-s", "mixed"]
+    else:
+        names = [f"{base}-ippo", "paper-s-ippo", "mixed-ippo"]
+    for name in names:
+        p = POLICY_DIR / f"{name}.zip"
+        if p.exists():
+            return p
+    return None
 
 
 def run_eval(
@@ -62,8 +72,8 @@ def run_eval(
                 continue
             pol = load_policy(path)
             options = pol.options
-            ctl = PolicyController(pol, "shared-ppo (central critic)" if method == "ppo"
-                                   else "ippo (local critic)")  # fmt: skip
+            label = "shared-ppo central critic" if method == "ppo" else "ippo local critic"
+            ctl = PolicyController(pol, f"{label} [{path.stem}]")
         elif method == "scripted":
             ctl = ScriptedController()
         else:

@@ -9,6 +9,8 @@ from rl.evaluate import evaluate_controller
 from rl.policy import POLICY_DIR, load_policy
 from rl.scripted import PolicyController
 
+BIG = ScenarioConfig("n20", 20, 30, 5, 300, customer_sigma_km=1.2)
+
 
 def test_paper_s_policy_flies_more_drones_and_customers() -> None:
     path = POLICY_DIR / "paper-s.zip"
@@ -19,10 +21,16 @@ def test_paper_s_policy_flies_more_drones_and_customers() -> None:
     m = evaluate_controller(ctl, "paper-m", episodes=2, options=pol.options)
     assert m.drones == 8 and m.customers == 12
     assert m.delivered_pct >= 75.0
-    big = ScenarioConfig("n20", 20, 30, 5, 300, customer_sigma_km=1.2)
-    row = evaluate_controller(ctl, big, episodes=1, options=pol.options)
-    assert row.delivered_pct >= 60.0
-    assert row.battery_losses <= 2.0
+    row = evaluate_controller(ctl, BIG, episodes=1, options=pol.options)
+    assert row.drones == 20 and row.delivered_pct >= 80.0
+
+
+def test_mixed_policy_flies_twenty_drones() -> None:
+    pol = load_policy(POLICY_DIR / "mixed.zip")
+    assert pol.meta["scenario"] == "mixed"  # trained with 4, 6, 8 and 15 drones
+    row = evaluate_controller(PolicyController(pol), BIG, episodes=1, options=pol.options)
+    assert row.delivered_pct >= 90.0
+    assert row.battery_losses <= 1.0
 
 
 def test_default_policy_is_shipped_with_sidecar() -> None:
