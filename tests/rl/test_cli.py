@@ -38,7 +38,7 @@ def test_rl_eval_json_and_markdown(tmp_path: Path) -> None:
     res = CliRunner().invoke(_app(), args)
     assert res.exit_code == 0, res.output
     rows = json.loads(res.output)
-    assert len(rows) == 4 and all(KEYS <= set(r) for r in rows)
+    assert len(rows) == 4 and all(set(r) >= KEYS for r in rows)
     methods = [r["method"] for r in rows]
     assert methods[2:] == ["scripted", "random"]
     assert methods[0].startswith("shared-ppo") and methods[1].startswith("ippo")
