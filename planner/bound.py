@@ -20,7 +20,7 @@ from planner.instance import Instance
 from planner.plan import PlanData
 
 if TYPE_CHECKING:
-    from planner.solvers.mip_model import Candidates
+    from planner.solvers.mip_candidates import Candidates
 
 
 def relaxation_bound(data: PlanData, cands: Candidates | None = None) -> float:
@@ -31,7 +31,7 @@ def relaxation_bound(data: PlanData, cands: Candidates | None = None) -> float:
     data
         The instance's planning data.
     cands
-        Exact candidate schedules (:func:`planner.solvers.mip_model.build_candidates`);
+        Exact candidate schedules (:func:`planner.solvers.mip_candidates.build_candidates`);
         when None or not exact, each job is assumed to start at the truck's arrival,
         which is weaker but always valid.
     """
@@ -96,7 +96,7 @@ def score_upper_bound(instance: Instance, time_limit: float = 10.0, seed: int = 
         Seconds for the MIP; ``0`` gives the relaxation bound alone.
     """
     from planner.solvers.mip import solve_mip
-    from planner.solvers.mip_model import build_candidates
+    from planner.solvers.mip_candidates import build_candidates
 
     started = time.perf_counter()
     data = instance.planning

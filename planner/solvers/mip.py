@@ -26,7 +26,8 @@ from planner.plan import PlanData, build_solution
 from planner.result import SolveResult, make_result
 from planner.scheduling import Queues, schedule_times
 from planner.solvers.greedy import solve_greedy
-from planner.solvers.mip_model import Candidates, MipModel, Plan, build_candidates, plan_score
+from planner.solvers.mip_candidates import Candidates, Plan, build_candidates, plan_score
+from planner.solvers.mip_model import MipModel
 
 #: Default CP-SAT workers: the project's machines have two cores.
 WORKERS = 2
@@ -188,13 +189,13 @@ class _Run:
             info["cp_status"] = solver.status_name(status)
             if status == cp_model.INFEASIBLE:
                 # model is a relaxation of the remaining plans: nothing better exists
-                self.infeasible = self.best is None and cands.exact
-                self.proven = self.best is not None and cands.exact
+                self.infeasible = self.best is None and exact
+                self.proven = self.best is not None and exact
                 return True
             if status not in (cp_model.OPTIMAL, cp_model.FEASIBLE):
                 return True
             j_star = round(solver.objective_value)
-            if cands.exact:
+            if exact:  # the model is a relaxation of the problem: its bound is valid
                 b = model.score_of(solver.best_objective_bound) + model.eps
                 self.cp_bound = b if self.cp_bound is None else min(self.cp_bound, b)
             found = [model.extract(solver)]
@@ -207,8 +208,8 @@ class _Run:
                 return True
             target = model.score_of(j_star) - model.eps - 1e-12
             if self.best is not None and self.best[0] >= target:
-                self.proven = exact
-                return exact
+                self.proven = exact and not model.window_capped
+                return True
             if model.padding:  # the optimum needs a longer stop: go to the full model
                 self.upper = (float(solver.best_objective_bound), model.k * model.scale)
                 return False

@@ -105,3 +105,65 @@ def tiny_instance(
     )
     validate_instance(inst)
     return inst
+
+
+def stress(seconds: float, seed: int = 0) -> tuple[int, list[str]]:
+    """Random MIP-vs-brute-force comparisons for ``seconds``; returns (cases, failures)."""
+    import time
+
+    import numpy as np
+
+    from planner.bound import relaxation_bound
+    from planner.solvers.mip import solve_mip
+
+    rng = np.random.default_rng(seed)
+    started = time.perf_counter()
+    cases, bad = 0, []
+    while time.perf_counter() - started < seconds:
+        n_p = int(rng.integers(2, 5))
+        trucks = tuple(
+            (
+                (float(rng.uniform(0, 6)), float(rng.uniform(0, 6))),
+                (float(rng.uniform(0, 6)), float(rng.uniform(0, 6))),
+                int(rng.integers(1, 4)),
+            )
+            for _ in range(int(rng.integers(1, 3)))
+        )
+        weights = np.round(rng.uniform(0, 1, 4) * (rng.uniform(size=4) < 0.6), 2)
+        obj = Objective(*(float(x) for x in weights)) if weights.any() else Objective()
+        inst = tiny_instance(
+            int(rng.integers(1000)),
+            parking=n_p,
+            customers=(1, 3 if n_p <= 3 else 2),
+            trucks=trucks,
+            objective=obj,
+            horizon=float(rng.choice([15, 25, 40, 480])),
+            balance=[None, 0.0, 0.05, 0.2, 0.3][int(rng.integers(5))],
+            road_factor=float(rng.choice([1.0, 1.4])),
+            free_customers=bool(rng.integers(2)),
+        )
+        best, _ = brute_force(inst)
+        res = solve_mip(inst, time_limit=20, seed=0)
+        cases += 1
+        if best is None:
+            ok = res.status.value == "INFEASIBLE"
+        else:
+            tol = 1e-6 * max(1.0, abs(best))
+            ok = (
+                res.status.value == "OPTIMAL"
+                and abs(res.score - best) <= tol
+                and abs(res.claimed_score - res.score) <= tol
+                and res.bound is not None
+                and res.bound >= best - 1e-9
+                and relaxation_bound(inst.planning) >= best - 1e-9
+            )
+        if not ok:
+            bad.append(f"{inst.name}: brute {best} mip {res.score} {res.status.value}")
+    return cases, bad
+
+
+if __name__ == "__main__":  # python -m tests.planner.brute_force SECONDS [SEED]
+    import sys
+
+    n, failures = stress(float(sys.argv[1]), int(sys.argv[2]) if len(sys.argv) > 2 else 0)
+    print(f"{n} cases, {len(failures)} failures", *failures, sep="\n")

@@ -4,12 +4,15 @@ from __future__ import annotations
 
 import pytest
 from numpy.testing import assert_allclose
+from ortools.sat.python import cp_model
 
 from planner.bound import relaxation_bound, score_upper_bound
 from planner.instance import Instance, Objective
 from planner.result import Status
 from planner.solvers import solve
 from planner.solvers.mip import solve_mip
+from planner.solvers.mip_candidates import build_candidates
+from planner.solvers.mip_model import MipModel
 from tests.planner.brute_force import brute_force, tiny_instance
 
 CASES = {
@@ -64,8 +67,13 @@ def test_binding_balance(seed: int) -> None:
 def test_balance_needs_a_longer_stop() -> None:
     """Only a non-Pareto (longer) stop schedule meets the balance: Pareto-only misses it."""
     inst = tiny_instance(2, balance=0.05, objective=Objective(1, 0.02, 0.1, 0), customers=(1, 3))
-    pareto_only = solve_mip(inst, time_limit=10, params={"same_duration": False})
-    assert pareto_only.status is Status.INFEASIBLE
+    data = inst.planning
+    model = MipModel(data, build_candidates(data, same_duration=False), padding=False)
+    solver = cp_model.CpSolver()
+    solver.parameters.num_workers = 1
+    assert solver.solve(model.model) == cp_model.INFEASIBLE
+    forced = solve_mip(inst, time_limit=10, params={"same_duration": False})
+    assert forced.status not in (Status.OPTIMAL, Status.INFEASIBLE)
     _check(inst)
 
 
