@@ -28,6 +28,7 @@ from planner.solvers import solve
 
 ROOT = Path(__file__).resolve().parents[1]
 POINTS = (1.0, 5.0, 10.0, 30.0, 60.0)
+COLORS = {"greedy": "tab:gray", "mip": "tab:purple", "heuristic": "tab:orange", "mcts": "tab:green"}
 
 
 def instances(names: list[str]) -> dict[str, Instance]:
@@ -169,7 +170,7 @@ def plot(rows: list[dict[str, Any]], path: Path) -> None:
                 continue
             ys = [r[f"{t:g}s"] for t in POINTS]
             style = "--" if r["method"] in ("greedy", "mip") else "-o"
-            ax.plot(POINTS, ys, style, label=r["method"], markersize=3)
+            ax.plot(POINTS, ys, style, label=r["method"], markersize=3, color=COLORS[r["method"]])
         ax.set_xscale("log")
         ax.set_title(name)
         ax.set_xlabel("time limit (s)")
