@@ -215,4 +215,3 @@ def actions_of(builder: Builder, routes: Sequence[Sequence[int]]) -> list[int]:
         builder.step(action)
     builder.reset()
     return actions
-
