@@ -56,8 +56,6 @@ class TreeSearch:
         self.hi = 0.0
         self.best_score = -math.inf
         self.best_routes: list[list[int]] = []
-        self.cur_score = -math.inf
-        self.cur_routes: list[list[int]] = []
         self.polished = 0
         self.priced = 0
         self.nodes = 1
@@ -74,11 +72,7 @@ class TreeSearch:
 
     def _new_best(self, score: float, routes: list[list[int]]) -> None:
         self.best_score, self.best_routes = score, [list(r) for r in routes]
-        self._new_current(score, routes)
-
-    def _new_current(self, score: float, routes: list[list[int]]) -> None:
-        self.cur_score, self.cur_routes = score, [list(r) for r in routes]
-        self.builder.set_guide(self.cur_routes)
+        self.builder.set_guide(self.best_routes)
 
     def seed(self, routes: list[list[int]], score: float) -> None:
         """Insert the incumbent's action path and back its score up."""
@@ -165,7 +159,7 @@ class TreeSearch:
         self.polished += 1
         active: set[int] = set()
         for v, route in enumerate(routes):
-            active |= changed_stops(self.cur_routes[v], route)
+            active |= changed_stops(self.best_routes[v], route)
         self.state.set_routes(routes)
         self.priced += local_search(
             self.state, self.near, self.rng, deadline=deadline, active=active
