@@ -1,0 +1,42 @@
+"""Alternative action sets and dynamics, and the unmasked variant."""
+
+from __future__ import annotations
+
+import numpy as np
+
+import rl
+from rl.config import EnvOptions
+from rl.core import FLYING
+from rl.obs import local_size
+
+
+def test_four_direction_action_set() -> None:
+    opt = EnvOptions(actions="4dir")
+    env = rl.parallel_env("paper-s", seed=0, options=opt)
+    env.reset(seed=0)
+    assert env.action_space("drone_0").n == 5  # type: ignore[attr-defined]
+    assert env.observation_space("drone_0").shape == (local_size(opt),)
+    assert local_size(opt) == local_size(EnvOptions()) - 4
+
+
+def test_damped_dynamics_accelerate_gradually() -> None:
+    opt = EnvOptions(dynamics="damped")
+    env = rl.DroneStopEnv("paper-s", seed=0, options=opt)
+    env.reset(seed=0)
+    sim = env.sim
+    assert sim is not None
+    sim.status[0] = FLYING
+    sim.carrying[0] = True
+    speeds = []
+    for _ in range(4):
+        before = sim.pos[0].copy()
+        env.step(np.array([4, 0, 0, 0]))  # east
+        speeds.append(float(np.hypot(*(sim.pos[0] - before))))
+    assert speeds[0] < speeds[1] < speeds[2] < speeds[3] <= sim.step_km + 1e-12
+    assert speeds[0] < 0.5 * sim.step_km
+
+
+def test_unmasked_policy_input_still_has_mask_bits() -> None:
+    env = rl.DroneStopEnv("paper-s", seed=0, options=EnvOptions(action_mask=False))
+    obs, info = env.reset(seed=0)
+    assert np.array_equal(obs[:, -9:], info["action_mask"])
