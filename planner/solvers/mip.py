@@ -33,6 +33,8 @@ from planner.solvers.mip_model import MipModel
 WORKERS = 2
 #: Most near-optimal plans re-timed in floating point by the polish step.
 POLISH_CAP = 200
+#: Deterministic-time cap of presolve probing.
+PROBING_DTIME = 0.05
 
 
 def solve_mip(
@@ -228,6 +230,9 @@ def _solver(limit: float, seed: int, workers: int, log: bool) -> cp_model.CpSolv
     solver.parameters.random_seed = seed
     solver.parameters.num_workers = workers
     solver.parameters.log_search_progress = log
+    # Probing with huge time domains can creep for seconds on tiny models.
+    solver.parameters.presolve_probing_deterministic_time_limit = PROBING_DTIME
+    solver.parameters.cp_model_probing_level = 0
     return solver
 
 

@@ -258,12 +258,14 @@ class MipModel:
         rhs: list[cp_model.LinearExprT] = []
         for v, arcs in enumerate(self.arcs):
             g = {}
+            mine = sum(w_p[p] * self.x[v][p] for p in range(n_p))  # this truck's weight
             for (i, j), lit in arcs.items():
                 if j == 0:
                     continue
                 g[(i, j)] = m.new_int_var(0, total, f"g{v}_{i}_{j}")
-                m.add(g[(i, j)] <= total * lit)
+                m.add(g[(i, j)] <= (total - (w_p[i - 1] if i else 0)) * lit)
                 m.add(g[(i, j)] >= w_p[j - 1] * lit)
+                m.add(g[(i, j)] <= mine - (w_p[i - 1] * self.x[v][i - 1] if i else 0))
                 rhs.append(self.costs[v][(i, j)] * g[(i, j)])
             for p in range(n_p):
                 inflow = sum(g[(i, j)] for (i, j) in g if j == p + 1)
