@@ -114,10 +114,12 @@ class EnvOptions:
 
     @property
     def dt_min(self) -> float:
+        """Minutes per step."""
         return self.dt_s / 60.0
 
     @property
     def n_actions(self) -> int:
+        """Number of discrete actions per drone (9 or 5)."""
         return 9 if self.actions == "8dir" else 5
 
 

@@ -120,14 +120,17 @@ class DroneStopParallelEnv(_SimHolder, ParallelEnv):  # type: ignore[misc]
         )
 
     def observation_space(self, agent: str) -> spaces.Space[Any]:
+        """The local observation box of ``agent`` (same for all drones)."""
         return self._obs_space
 
     def action_space(self, agent: str) -> spaces.Space[Any]:
+        """``Discrete(n_actions)`` for every drone."""
         return self._act_space
 
     def reset(
         self, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[dict[str, np.ndarray], dict[str, dict[str, Any]]]:
+        """Draw a new layout (reseeding when ``seed`` is given); all drones start loading."""
         sim = self._new_sim(seed)
         self.agents = list(self.possible_agents)
         return self._obs(sim), self._infos(sim)
@@ -141,6 +144,7 @@ class DroneStopParallelEnv(_SimHolder, ParallelEnv):  # type: ignore[misc]
         return {a: {"action_mask": mask[int(a.split("_")[1])]} for a in self.agents}
 
     def state(self) -> np.ndarray:
+        """The padded global state (what the centralised critic sees)."""
         assert self.sim is not None, "call reset() first"
         return global_state(self.sim)
 
@@ -153,6 +157,7 @@ class DroneStopParallelEnv(_SimHolder, ParallelEnv):  # type: ignore[misc]
         dict[str, bool],
         dict[str, dict[str, Any]],
     ]:
+        """Advance every drone one step (see :meth:`rl.core.DroneSim.step`)."""
         assert self.sim is not None, "call reset() first"
         sim = self.sim
         act = np.zeros(self.n_drones, dtype=int)
@@ -194,6 +199,7 @@ class DroneStopEnv(_SimHolder, gymnasium.Env[np.ndarray, np.ndarray]):  # type: 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Draw a new layout (reseeding when ``seed`` is given); all drones start loading."""
         super().reset(seed=seed)
         sim = self._new_sim(seed)
         return local_obs(sim), self._full_info(sim)
@@ -205,6 +211,7 @@ class DroneStopEnv(_SimHolder, gymnasium.Env[np.ndarray, np.ndarray]):  # type: 
         return info
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        """Advance every drone one step (see :meth:`rl.core.DroneSim.step`)."""
         assert self.sim is not None, "call reset() first"
         r, terminated, truncated = self.sim.step(np.asarray(action))
         return local_obs(self.sim), float(r.sum()), terminated, truncated, self._full_info(self.sim)

@@ -43,6 +43,7 @@ class EvalRow:
     mean_steps: float
 
     def to_dict(self) -> dict[str, Any]:
+        """JSON-ready row; non-finite numbers become None."""
         return {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
                 for k, v in asdict(self).items()}  # fmt: skip
 

@@ -164,6 +164,7 @@ def fly_stop(
     best: list[FlownSortie] | None = None
 
     def score(res: list[FlownSortie]) -> tuple[int, float]:
+        """Successes first, then the shorter total flight."""
         return sum(r.success for r in res), -sum(r.flight_min for r in res if r.success)
 
     for attempt in range(retries + 1):

@@ -37,6 +37,7 @@ class SliceExtractor(BaseFeaturesExtractor):
         self.start, self.stop = start, stop
 
     def forward(self, observations: th.Tensor) -> th.Tensor:
+        """Network forward pass (see the class docstring)."""
         return observations[:, self.start : self.stop]
 
 
@@ -57,12 +58,15 @@ class ActorCriticNets(nn.Module):
         self.latent_dim_vf = critic_hidden
 
     def forward(self, features: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
+        """Network forward pass (see the class docstring)."""
         return self.forward_actor(features), self.forward_critic(features)
 
     def forward_actor(self, features: th.Tensor) -> th.Tensor:
+        """Actor latent from the actor's features."""
         return self.policy_net(features)
 
     def forward_critic(self, features: th.Tensor) -> th.Tensor:
+        """Critic latent from the critic's features."""
         return self.value_net(features)
 
 
@@ -131,6 +135,7 @@ class MappoPolicy(ActorCriticPolicy):
     def forward(
         self, obs: th.Tensor, deterministic: bool = False
     ) -> tuple[th.Tensor, th.Tensor, th.Tensor]:
+        """Network forward pass (see the class docstring)."""
         obs = obs.float()
         latent_pi = self.mlp_extractor.forward_actor(self.pi_features_extractor(obs))
         latent_vf = self.mlp_extractor.forward_critic(self.vf_features_extractor(obs))
@@ -142,6 +147,7 @@ class MappoPolicy(ActorCriticPolicy):
     def evaluate_actions(
         self, obs: PyTorchObs, actions: th.Tensor
     ) -> tuple[th.Tensor, th.Tensor, th.Tensor | None]:
+        """Values, log-probabilities and entropy with the action mask applied."""
         assert isinstance(obs, th.Tensor)
         obs = obs.float()
         latent_pi = self.mlp_extractor.forward_actor(self.pi_features_extractor(obs))
@@ -150,12 +156,14 @@ class MappoPolicy(ActorCriticPolicy):
         return self.value_net(latent_vf), dist.log_prob(actions), dist.entropy()
 
     def get_distribution(self, obs: PyTorchObs) -> Distribution:
+        """The masked action distribution from the local part only."""
         assert isinstance(obs, th.Tensor)
         obs = obs.float()
         latent_pi = self.mlp_extractor.forward_actor(self.pi_features_extractor(obs))
         return self._masked_dist(latent_pi, obs)
 
     def predict_values(self, obs: PyTorchObs) -> th.Tensor:
+        """Critic values of slot observations."""
         assert isinstance(obs, th.Tensor)
         latent_vf = self.mlp_extractor.forward_critic(self.vf_features_extractor(obs.float()))
         return self.value_net(latent_vf)
@@ -187,9 +195,11 @@ class SharedPolicy:
         self._rng = np.random.default_rng(0)
 
     def seed(self, seed: int) -> None:
+        """Seed the sampler used by ``act(..., deterministic=False)``."""
         self._rng = np.random.default_rng(seed)
 
     def act(self, obs_batch: np.ndarray, deterministic: bool = True) -> np.ndarray:
+        """One action per row of ``obs_batch``: arg-max, or sampled when not deterministic."""
         obs = th.as_tensor(np.asarray(obs_batch, dtype=np.float32).reshape(len(obs_batch), -1))
         with th.no_grad():
             logits = self.policy.actor_logits(obs).numpy()

@@ -49,9 +49,11 @@ class RandomController:
         self._rng = np.random.default_rng(0)
 
     def reset(self, sim: DroneSim, rng: np.random.Generator) -> None:
+        """Prepare for a new episode of ``sim``."""
         self._rng = rng
 
     def actions(self, sim: DroneSim) -> np.ndarray:
+        """One action per drone for the current state of ``sim``."""
         return self._rng.integers(0, len(sim.dirs), size=sim.n)
 
 
@@ -78,6 +80,7 @@ class ScriptedController:
         self.home: list[tuple[tuple[float, float], ...]] = []
 
     def reset(self, sim: DroneSim, rng: np.random.Generator) -> None:
+        """Prepare for a new episode of ``sim``."""
         lay = sim.layout
         geo = FlightGeometry([tuple(map(tuple, p)) for p in lay.obstacles])
         self.geo = geo
@@ -112,6 +115,7 @@ class ScriptedController:
         return self.home[i]
 
     def actions(self, sim: DroneSim) -> np.ndarray:
+        """One action per drone for the current state of ``sim``."""
         n = sim.n
         act = np.zeros(n, dtype=int)
         mask = action_mask(sim)
@@ -154,8 +158,10 @@ class PolicyController:
         self.deterministic = deterministic
 
     def reset(self, sim: DroneSim, rng: np.random.Generator) -> None:
+        """Prepare for a new episode of ``sim``."""
         return None
 
     def actions(self, sim: DroneSim) -> np.ndarray:
+        """One action per drone for the current state of ``sim``."""
         obs = local_obs(sim)
         return np.asarray(self.policy.act(obs, deterministic=self.deterministic))  # type: ignore[attr-defined]

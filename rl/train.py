@@ -69,6 +69,7 @@ class TrainConfig:
     options: EnvOptions = field(default_factory=EnvOptions)
 
     def command(self) -> str:
+        """The ``planner train`` command line equivalent to this config."""
         return (
             f"planner train --scenario {self.scenario} --timesteps {self.timesteps} "
             f"--seed {self.seed} --out {self.out} --critic {self.critic}"
@@ -105,6 +106,7 @@ def scenario_copies(name: str) -> list[Scenario]:
 
 
 def eval_scenarios(name: str) -> list[str]:
+    """The paper scenarios a run on ``name`` is evaluated on."""
     return ["paper-s", "paper-m"] if name == "mixed" else [name]
 
 

@@ -61,6 +61,7 @@ class DroneVecEnv(VecEnv):
 
     # -- VecEnv API ------------------------------------------------------------------------
     def seed(self, seed: int | None = None) -> Sequence[int | None]:
+        """Seed copy ``i`` with ``seed + i`` at the next reset."""
         if seed is None:
             return [None] * len(self.scenarios)
         self._pending = [seed + i for i in range(len(self.scenarios))]
@@ -81,13 +82,16 @@ class DroneVecEnv(VecEnv):
         return np.concatenate([loc, np.broadcast_to(g, (sim.n, len(g)))], axis=1)
 
     def reset(self) -> np.ndarray:
+        """Reset every copy; returns the slot observations."""
         self.sims = [self._reset_copy(i) for i in range(len(self.scenarios))]
         return np.concatenate([self._obs_of(s) for s in self.sims]).astype(np.float32)
 
     def step_async(self, actions: np.ndarray) -> None:
+        """Store one action per slot."""
         self._actions = np.asarray(actions, dtype=int).reshape(self.num_envs)
 
     def step_wait(self) -> Any:
+        """Step every copy; see the module docstring for dones and infos."""
         obs_parts, rews, dones = [], [], []
         infos: list[dict[str, Any]] = [{} for _ in range(self.num_envs)]
         for i, sim in enumerate(self.sims):
@@ -123,12 +127,15 @@ class DroneVecEnv(VecEnv):
         )
 
     def close(self) -> None:
+        """Drop the simulations."""
         self.sims = []
 
     def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
+        """Attribute of the adapter (the copies share it)."""
         return [getattr(self, attr_name) for _ in self._get_indices(indices)]
 
     def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
+        """Set an attribute of the adapter."""
         setattr(self, attr_name, value)
 
     def env_method(
@@ -138,10 +145,12 @@ class DroneVecEnv(VecEnv):
         indices: VecEnvIndices = None,
         **method_kwargs: Any,
     ) -> list[Any]:
+        """Call a method of the adapter once per index."""
         fn = getattr(self, method_name)
         return [fn(*method_args, **method_kwargs) for _ in self._get_indices(indices)]
 
     def env_is_wrapped(self, wrapper_class: type, indices: VecEnvIndices = None) -> list[bool]:
+        """No slot is wrapped."""
         return [False for _ in self._get_indices(indices)]
 
     def _get_indices(self, indices: VecEnvIndices) -> list[int]:

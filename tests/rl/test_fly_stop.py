@@ -80,3 +80,40 @@ def test_fly_stop_bad_input(policy: object) -> None:
         fly_stop(policy, inst, "p0", 2, ["c0", "zz"])  # type: ignore[arg-type]
     with pytest.raises(InputError):
         fly_stop(policy, inst, "p0", 2, ["c0"], assignment={"c0": 5})  # type: ignore[arg-type]
+
+
+class _Always:
+    """A dummy policy that always takes one action."""
+
+    def __init__(self, action: int) -> None:
+        self.action = action
+        self.options = rl.EnvOptions()
+
+    def act(self, obs_batch: object, deterministic: bool = True) -> object:
+        import numpy as np
+
+        return np.full(len(obs_batch), self.action)  # type: ignore[arg-type]
+
+
+def test_fly_stop_reports_failures() -> None:
+    inst = _instance()
+    hover = fly_stop(_Always(0), inst, "p0", 2, ["c0", "c1"], retries=0)  # type: ignore[arg-type]
+    assert [f.success for f in hover] == [False, False]
+    assert all(f.path == () and f.drone == -1 for f in hover)
+    # Always east: c0 (0.9 km east, 0.1 km north) is missed, the drones fly off and are lost.
+    east = fly_stop(_Always(4), inst, "p0", 1, ["c0"], retries=0)  # type: ignore[arg-type]
+    assert not east[0].success
+
+
+def test_fly_stop_delivered_but_lost_is_a_failure() -> None:
+    import dataclasses
+
+    from planner.instance import Customer
+
+    inst = dataclasses.replace(_instance(), obstacles=(), customers=(Customer("e", 5.5, 5.0),))
+    flown = fly_stop(_Always(4), inst, "p0", 1, ["e"], retries=0)  # type: ignore[arg-type]
+    f = flown[0]
+    assert f.drone == 0 and not f.success
+    assert f.delivered_min == pytest.approx(1.0 + 0.5)  # handling 1 min, then 0.5 km at 1 km/min
+    assert len(f.path) >= 2 and math.dist(f.path[0], (5.0, 5.0)) < 1e-9
+    assert any(math.dist(p, (5.5, 5.0)) < 1e-9 for p in f.path)
