@@ -181,7 +181,9 @@ class _Run:
         if self.opts.get("hint", True) and hint is not None:
             model.hint(hint)
         if self.upper is not None and self.upper[1] == model.k * model.scale:
-            model.model.add(model.objective <= math.ceil(self.upper[0]))  # phase 1's bound
+            # phase 1's bound, widened by the rounding error of both models
+            width = math.ceil(2 * model.eps * model.k * model.scale) + 1
+            model.model.add(model.objective <= math.ceil(self.upper[0]) + width)
         for _round in range(5):
             if self.left() <= 0.05:
                 return True
