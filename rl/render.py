@@ -20,7 +20,7 @@ def render_rgb(sim: DroneSim, size_px: int = 480) -> np.ndarray:
     lay = sim.layout
     fig = Figure(figsize=(size_px / 100, size_px / 100), dpi=100)
     canvas = FigureCanvasAgg(fig)
-    ax = fig.add_axes((0.02, 0.02, 0.96, 0.96))
+    ax = fig.add_axes((0.03, 0.02, 0.94, 0.9))
     for poly in lay.obstacles:
         ax.add_patch(Polygon(poly, closed=True, color="0.6"))
     cu = lay.customers
@@ -46,3 +46,27 @@ def render_rgb(sim: DroneSim, size_px: int = 480) -> np.ndarray:
     canvas.draw()
     rgba = np.asarray(canvas.buffer_rgba())
     return np.array(rgba[..., :3])
+
+
+def save_snapshot(
+    png: str, scenario: str = "paper-m", steps: int = 40, seed: int = 0, policy: str | None = None
+) -> None:
+    """Fly ``steps`` steps of ``scenario`` with a shipped policy and save the rendered frame."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    from rl.env import DroneStopEnv
+    from rl.policy import load_policy
+
+    pol = load_policy(policy)
+    env = DroneStopEnv(scenario, options=pol.options, seed=seed, render_mode="rgb_array")
+    obs, _ = env.reset(seed=seed)
+    for _ in range(steps):
+        obs, _, terminated, truncated, _ = env.step(pol.act(obs))
+        if terminated or truncated:
+            break
+    img = env.render()
+    assert img is not None
+    plt.imsave(png, img)
