@@ -77,11 +77,14 @@ def test_bad_instance_exits_2_with_one_line(name):
     assert run("solve", path, "-m", "greedy").returncode == 2
 
 
-def test_every_invalid_file_exits_2():
+def test_every_invalid_file_exits_2(capsys: pytest.CaptureFixture[str]):
+    # In-process through the console entry point (the subprocess path is covered above).
+    from planner.cli import main
+
     for path in sorted((DATA / "invalid").glob("*.json")):
-        res = run("validate", path)
-        assert res.returncode == 2, path
-        assert "Traceback" not in res.stderr
+        assert main(["validate", str(path)]) == 2, path
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and str(path) in err, err
 
 
 def test_bad_arguments_exit_2():
