@@ -85,7 +85,8 @@ class Obstacles:
         self.vertices = np.concatenate(self.polygons) if self.polygons else np.zeros((0, 2))
         lo = self._verts.min(axis=1) if self.n_pieces else np.zeros((0, 2))
         hi = self._verts.max(axis=1) if self.n_pieces else np.zeros((0, 2))
-        self._lo, self._hi = lo, hi
+        self._lo_x, self._lo_y = lo[:, 0] + _EPS, lo[:, 1] + _EPS
+        self._hi_x, self._hi_y = hi[:, 0] - _EPS, hi[:, 1] - _EPS
 
     def segments_enter(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """Whether each segment ``a[i] -> b[i]`` meets an obstacle interior.
@@ -100,7 +101,9 @@ class Obstacles:
         numpy.ndarray
             Boolean array of the broadcast shape without the last axis.
         """
-        a, b = np.broadcast_arrays(np.asarray(a, dtype=float), np.asarray(b, dtype=float))
+        a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+        if a.shape != b.shape:
+            a, b = np.broadcast_arrays(a, b)
         shape = a.shape[:-1]
         if self.n_pieces == 0:
             return np.zeros(shape, dtype=bool)
@@ -109,9 +112,11 @@ class Obstacles:
         s_lo = np.minimum(a2, b2)
         s_hi = np.maximum(a2, b2)
         # Bounding boxes first: only overlapping (segment, piece) pairs are tested.
-        box = np.all(
-            (s_lo[:, None, :] < self._hi[None] - _EPS) & (s_hi[:, None, :] > self._lo[None] + _EPS),
-            axis=2,
+        box = (
+            (s_lo[:, None, 0] < self._hi_x)
+            & (s_lo[:, None, 1] < self._hi_y)
+            & (s_hi[:, None, 0] > self._lo_x)
+            & (s_hi[:, None, 1] > self._lo_y)
         )
         si, pi = np.nonzero(box)
         hit = np.zeros(len(a2), dtype=bool)
@@ -134,7 +139,7 @@ class Obstacles:
         c = np.einsum("qd,qd->q", sa, m)
         sep_m = okm & ((pv.max(axis=1) <= c + _EPS) | (pv.min(axis=1) >= c - _EPS))
         enter = ~(separated | sep_m)
-        np.logical_or.at(hit, si[enter], True)
+        hit[si[enter]] = True
         if self._concave:
             # A segment along an internal diagonal of a triangulated polygon touches its
             # triangles only on their boundaries: its midpoint is strictly inside, though.
