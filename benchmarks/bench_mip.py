@@ -31,11 +31,11 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def size_table(sizes: list[int], seeds: int, limit: float) -> None:
-    print("| parking points | customers (per seed) | proved | median s | times s |")
-    print("| --- | --- | --- | --- | --- |")
+    print("| parking points | customers (per seed) | proved | median s | times s | gaps % |")
+    print("| --- | --- | --- | --- | --- | --- |")
     for n in sizes:
         config = dataclasses.replace(preset_config("paper-s"), parking_points=n)
-        times, customers, proved = [], [], 0
+        times, customers, gaps, proved = [], [], [], 0
         for seed in range(seeds):
             inst = generate(config, seed)
             customers.append(len(inst.customers))
@@ -45,10 +45,12 @@ def size_table(sizes: list[int], seeds: int, limit: float) -> None:
             ok = res.status is Status.OPTIMAL
             proved += ok
             times.append(took if ok else limit)
+            gaps.append(100 * (res.gap or 0.0))
         med = statistics.median(times)
         cust = "/".join(map(str, customers))
         shown = ", ".join(f"{t:.1f}" for t in times)
-        print(f"| {n} | {cust} | {proved}/{seeds} | {med:.1f} | {shown} |", flush=True)
+        gap = ", ".join(f"{g:.2f}" for g in gaps)
+        print(f"| {n} | {cust} | {proved}/{seeds} | {med:.1f} | {shown} | {gap} |", flush=True)
         if proved == 0:
             break
 
