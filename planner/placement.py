@@ -13,8 +13,9 @@ at its customers' geometric median (an SOCP, cvxpy + Clarabel), kept out of obst
    with ``candidates``, it snaps to the cheapest candidate that keeps all its customers
    in range. Ranges are re-checked with the obstacle-aware flight distance.
 
-Flight distances reported are the sorties' round trips (``2 x`` the one-way distance),
-summed over the placed customers.
+Flight distances reported are one-way shortest (obstacle-avoiding) distances from each
+placed customer's parking point, summed (the quantity the SOCP minimises; a sortie flies
+twice that).
 """
 
 from __future__ import annotations
@@ -43,7 +44,7 @@ RESTARTS, ITERATIONS = 4, 30
 
 @dataclass(frozen=True)
 class PlacementResult:
-    """The new instance and the total round-trip flight km before and after."""
+    """The new instance and the total one-way flight km before and after."""
 
     instance: Instance
     flight_km_before: float | None
@@ -161,8 +162,7 @@ def place_parking_points(
     )
     validate_instance(out)
     after = sum(
-        2.0 * geo.distance(new_points[labels[j]].xy, instance.customers[i].xy)
-        for j, i in enumerate(free)
+        geo.distance(new_points[labels[j]].xy, instance.customers[i].xy) for j, i in enumerate(free)
     )
     return PlacementResult(out, before, float(after), tuple(new_ids))
 
@@ -184,7 +184,7 @@ def _flight_before(instance: Instance, free: list[int]) -> float | None:
         if pid is None:
             return None
         p = instance.parking_points[instance.parking_index[pid]]
-        total += 2.0 * instance.flight_distance(p.xy, c.xy)
+        total += instance.flight_distance(p.xy, c.xy)
     return total
 
 
