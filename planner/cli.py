@@ -252,21 +252,16 @@ def place(
     return 0
 
 
-def _register_plugins() -> None:
-    """Commands that live with their stage (RL training, comparison reports)."""
-    import importlib
+def _register_stage_commands() -> None:
+    """Commands that live with their stage: RL training/evaluation and comparison reports."""
+    import planner.compare.cli
+    import rl.cli
 
-    for module in ("rl.cli", "planner.compare.cli"):
-        try:
-            mod = importlib.import_module(module)
-        except ModuleNotFoundError as err:
-            if err.name is None or not module.startswith(err.name):
-                raise
-            continue
-        mod.register(app)
+    rl.cli.register(app)
+    planner.compare.cli.register(app)
 
 
-_register_plugins()
+_register_stage_commands()
 
 
 def main(argv: list[str] | None = None) -> int:
