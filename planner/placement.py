@@ -55,6 +55,13 @@ class PlacementResult:
 def weiszfeld(points: np.ndarray, iters: int = 2000, tol: float = 1e-12) -> np.ndarray:
     """Geometric median by Weiszfeld's iteration (with the Vardi-Zhang fix at points)."""
     pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    # The median is a data point p_j exactly when the unit vectors from the others to p_j
+    # sum to length <= 1; the iteration only creeps towards such a point, so test first.
+    for j, p in enumerate(pts):
+        diff = p - np.delete(pts, j, axis=0)
+        norm = np.hypot(*diff.T)
+        if np.all(norm > 0) and np.hypot(*(diff / norm[:, None]).sum(axis=0)) <= 1.0:
+            return p.copy()
     x = pts.mean(axis=0)
     for _ in range(iters):
         d = np.hypot(*(pts - x).T)

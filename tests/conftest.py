@@ -15,6 +15,11 @@ SHARED = ROOT.parent / "shared"
 SPEC_EXAMPLES = SHARED / "spec" / "examples"
 DATA = Path(__file__).resolve().parent / "data"
 
+#: For tests that read the spec's worked example directly (it lives outside the repo).
+needs_spec = pytest.mark.skipif(
+    not SPEC_EXAMPLES.exists(), reason="../shared/spec/examples is absent"
+)
+
 
 @pytest.fixture
 def spec_instance() -> Instance:

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.conftest import DATA, ROOT, SPEC_EXAMPLES
+from tests.conftest import DATA, ROOT, SPEC_EXAMPLES, needs_spec
 
 PLANNER = [sys.executable, "-m", "planner.cli"]
 
@@ -94,6 +94,7 @@ def test_bad_arguments_exit_2():
     assert run("evaluate", ROOT / "instances/tiny.json", ROOT / "missing.json").returncode == 2
 
 
+@needs_spec
 def test_infeasible_solution_evaluates_with_exit_3():
     res = run(
         "evaluate",

@@ -16,7 +16,7 @@ from planner.io import (
     save_solution,
     solution_to_dict,
 )
-from tests.conftest import DATA, SPEC_EXAMPLES
+from tests.conftest import DATA, SPEC_EXAMPLES, needs_spec
 
 #: file -> (field named in the message, id named in the message or None)
 INVALID = {
@@ -98,6 +98,7 @@ def test_instance_round_trip(spec_instance):
     assert again == spec_instance
 
 
+@needs_spec
 def test_solution_round_trip_is_lossless(tmp_path: Path):
     src = SPEC_EXAMPLES / "example.solution.json"
     sol = load_solution(src)
@@ -113,6 +114,7 @@ def test_solution_round_trip_is_lossless(tmp_path: Path):
     assert again == sol.__class__(**{**sol.__dict__, "extra": again.extra})
 
 
+@needs_spec
 def test_bad_solution_types_are_input_errors(tmp_path: Path):
     data = json.loads((SPEC_EXAMPLES / "example.solution.json").read_text())
     data["sorties"][2]["drone"] = "zero"

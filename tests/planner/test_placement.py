@@ -33,7 +33,8 @@ def _check_placed(inst: Instance) -> None:
 def test_socp_matches_weiszfeld(seed: int, n: int) -> None:
     pts = np.random.default_rng(seed).uniform(-5, 5, size=(n, 2))
     x = geometric_median(pts)
-    y = weiszfeld(pts)
+    # Weiszfeld creeps near data points: run it to convergence to serve as the reference.
+    y = weiszfeld(pts, iters=50_000, tol=1e-13)
     cost = lambda z: float(np.hypot(*(pts - z).T).sum())  # noqa: E731
     assert np.hypot(*(x - y)) < 1e-4 or abs(cost(x) - cost(y)) < 1e-9
     assert cost(x) <= cost(y) + 1e-7
