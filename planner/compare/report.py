@@ -154,7 +154,7 @@ def headline_table(summaries: Sequence[InstanceSummary]) -> Table | None:
             for r in refs:
                 base = mean[r]
                 gain = 100.0 * (mean[m.method] - base) / max(abs(base), 1e-9)
-                cells.append(Cell(("+" if gain >= 0 else "") + fmt(gain), gain > 0))
+                cells.append(Cell(("+" if gain >= 0 else "") + fmt(gain), gain >= 0.005))
             rows.append(cells)
     if not rows:
         return None
