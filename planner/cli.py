@@ -87,9 +87,9 @@ def solve(
     result = run_solve(
         inst, method or DEFAULT_METHOD, time_limit=time_limit, seed=seed, params=params
     )
+    # No wall-clock time in the file: the same seed must give a byte-identical solution.
     extra = {
         "status": result.status.value,
-        "runtime_s": result.runtime_s,
         "bound": result.bound,
         "metrics": result.evaluation.to_dict(),
     }

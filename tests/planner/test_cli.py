@@ -58,10 +58,7 @@ def test_same_seed_same_file(tmp_path: Path):
             ).returncode
             == 0
         )
-    strip = [json.loads(p.read_text()) for p in (a, b)]
-    for s in strip:
-        s.pop("runtime_s")
-    assert strip[0] == strip[1]
+    assert a.read_bytes() == b.read_bytes()
 
 
 @pytest.mark.parametrize(
