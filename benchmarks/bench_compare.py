@@ -23,8 +23,8 @@ import time
 from pathlib import Path
 from typing import Any
 
-from planner.compare import compare
-from planner.compare.summary import summarize
+from planner.comparison import compare
+from planner.comparison.summary import summarize
 from planner.solvers import SOLVERS
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -27,6 +27,7 @@ from planner.solvers import SOLVERS, solve
 
 __all__ = [
     "SOLVERS",
+    "Comparison",
     "Evaluation",
     "InputError",
     "Instance",
@@ -45,9 +46,9 @@ __all__ = [
 
 
 def __getattr__(name: str) -> Any:
-    # compare pulls in plotting and reporting; load it only when asked for.
-    if name == "compare":
-        from planner.compare import compare
+    # The comparison runner is loaded on first use, to keep `import planner` light.
+    if name in ("compare", "Comparison"):
+        import planner.comparison
 
-        return compare
+        return getattr(planner.comparison, name)
     raise AttributeError(f"module 'planner' has no attribute {name!r}")

@@ -254,11 +254,11 @@ def place(
 
 def _register_stage_commands() -> None:
     """Commands that live with their stage: RL training/evaluation and comparison reports."""
-    import planner.compare.cli
+    import planner.comparison.cli
     import rl.cli
 
     rl.cli.register(app)
-    planner.compare.cli.register(app)
+    planner.comparison.cli.register(app)
 
 
 _register_stage_commands()

@@ -1,4 +1,4 @@
-"""planner.compare: every output file, resume without recomputation, HTML, workers, Ray, CLI."""
+"""planner.comparison: every output file, resume without recomputation, HTML, workers, Ray, CLI."""
 
 from __future__ import annotations
 
@@ -13,8 +13,8 @@ from typing import Any
 
 import pytest
 
-from planner.compare import compare
-from planner.compare.rows import COLUMNS, read_rows
+from planner.comparison import compare
+from planner.comparison.rows import COLUMNS, read_rows
 from planner.generate import generate, preset_config
 from planner.instance import Instance
 from planner.io import load_solution, save_instance
@@ -201,9 +201,11 @@ def test_ray_pool(instances: list[str], tmp_path: Path) -> None:
         shutil.rmtree(tmp_path, ignore_errors=True)
 
 
-def test_public_api_compare_is_callable(instances: list[str], tmp_path: Path) -> None:
-    import planner.compare.rows  # noqa: F401  (binds planner.compare to the package)
+def test_public_api_compare_is_the_function(instances: list[str], tmp_path: Path) -> None:
+    import planner.comparison.rows  # noqa: F401  (importing submodules must not shadow it)
     from planner import compare as api_compare
+
+    assert api_compare is compare
 
     res = api_compare(
         instances[:1],

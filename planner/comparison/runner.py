@@ -17,8 +17,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from planner.compare.jobs import Job, execute, file_sha256
-from planner.compare.rows import RowLog, csv_text, read_rows, row_key
+from planner.comparison.jobs import Job, execute, file_sha256
+from planner.comparison.rows import RowLog, csv_text, read_rows, row_key
 from planner.io import write_json_atomic, write_text_atomic
 
 #: Methods a comparison runs when none are named.
@@ -35,7 +35,7 @@ class Comparison:
         Where everything was written.
     rows
         One row per job of this comparison (reused or computed), see
-        :mod:`planner.compare.rows`.
+        :mod:`planner.comparison.rows`.
     computed, reused
         How many jobs ran now and how many were taken from an earlier run.
     files
@@ -160,7 +160,7 @@ def compare(
     write_json_atomic(out / "results.json", {"meta": meta, "rows": rows})
     comparison.files["json"] = out / "results.json"
     if report:
-        from planner.compare.report import write_reports
+        from planner.comparison.report import write_reports
 
         comparison.files.update(write_reports(comparison, meta))
     return comparison

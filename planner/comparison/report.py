@@ -1,8 +1,8 @@
 """The report's content as a list of blocks, rendered to Markdown and to HTML.
 
 Blocks are headings, paragraphs, tables (cells carry a bold flag: the best value of a
-column), figures and preformatted text. :mod:`planner.compare.report_md` and
-:mod:`planner.compare.report_html` render the same blocks, so both reports agree.
+column), figures and preformatted text. :mod:`planner.comparison.report_md` and
+:mod:`planner.comparison.report_html` render the same blocks, so both reports agree.
 """
 
 from __future__ import annotations
@@ -14,13 +14,18 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from planner.compare.figures import FigureFile, make_figures, representative_runs, rl_flight_points
-from planner.compare.provenance import provenance
-from planner.compare.summary import METRICS, InstanceSummary, fmt, fmt_stat, overall, summarize
+from planner.comparison.figures import (
+    FigureFile,
+    make_figures,
+    representative_runs,
+    rl_flight_points,
+)
+from planner.comparison.provenance import provenance
+from planner.comparison.summary import METRICS, InstanceSummary, fmt, fmt_stat, overall, summarize
 from planner.io import write_text_atomic
 
 if TYPE_CHECKING:
-    from planner.compare.runner import Comparison
+    from planner.comparison.runner import Comparison
 
 
 @dataclass(frozen=True)
@@ -256,8 +261,8 @@ def build_report(
 
 def write_reports(comparison: Comparison, meta: Mapping[str, Any]) -> dict[str, Path]:
     """Write the figures, ``report.md`` and the self-contained ``report.html``."""
-    from planner.compare.report_html import render_html
-    from planner.compare.report_md import render_markdown
+    from planner.comparison.report_html import render_html
+    from planner.comparison.report_md import render_markdown
 
     rep, figures = build_report(comparison, meta)
     out = comparison.out_dir

@@ -17,7 +17,7 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
-from planner.compare.rows import error_row, result_row
+from planner.comparison.rows import error_row, result_row
 
 
 @dataclass(frozen=True)

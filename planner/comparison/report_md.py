@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from planner.compare.report import Report, Table
+from planner.comparison.report import Report, Table
 
 
 def _escape(text: str) -> str:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import base64
 from html import escape
 
-from planner.compare.report import Report, Table
+from planner.comparison.report import Report, Table
 
 _STYLE = """
 body { font-family: system-ui, sans-serif; margin: 2em auto; max-width: 1400px; color: #222; }

@@ -20,7 +20,7 @@ def _methods(text: str) -> list[str]:
 
 def register(app: typer.Typer) -> None:
     """Add ``compare`` to ``app``."""
-    from planner.compare.runner import DEFAULT_METHODS
+    from planner.comparison.runner import DEFAULT_METHODS
 
     @app.command("compare")
     def compare_command(
@@ -45,8 +45,8 @@ def register(app: typer.Typer) -> None:
         """
         from rich.console import Console
 
-        from planner.compare.runner import compare
-        from planner.compare.summary import fmt, fmt_stat, summarize
+        from planner.comparison.runner import compare
+        from planner.comparison.summary import fmt, fmt_stat, summarize
 
         try:
             if seeds < 1:
