@@ -9,7 +9,6 @@ Writing is atomic: a file is written beside its target and renamed over it.
 from __future__ import annotations
 
 import json
-import math
 import os
 import tempfile
 from collections.abc import Mapping
@@ -25,9 +24,9 @@ from planner.instance import (
     Objective,
     Obstacle,
     ParkingPoint,
-    Point,
     Truck,
 )
+from planner.json_fields import FieldReader, item_id, kind, number, point
 from planner.solution import Route, Solution, Sortie
 from planner.validation import validate_instance
 
@@ -49,128 +48,6 @@ _SOLUTION_FIELDS = {"schema_version", "instance", "method", "routes", "sorties"}
 _SORTIE_FIELDS = {"truck", "drone", "parking_point", "customer", "flight_min", "path"}
 
 
-class _Reader:
-    """Typed field access that raises :class:`InputError` with the field's path."""
-
-    def __init__(self, obj: Any, where: str, id: str | None = None) -> None:
-        if not isinstance(obj, dict):
-            raise InputError(f"must be an object, got {_kind(obj)}", field=where, id=id)
-        self.obj = obj
-        self.where = where
-        self.id = id
-
-    def _field(self, key: str) -> str:
-        return f"{self.where}.{key}" if self.where else key
-
-    def only(self, allowed: set[str]) -> None:
-        for key in self.obj:
-            if key not in allowed:
-                raise InputError(
-                    f"unknown field (allowed: {', '.join(sorted(allowed))})",
-                    field=self._field(key),
-                    id=self.id,
-                )
-
-    def has(self, key: str) -> bool:
-        return key in self.obj
-
-    def raw(self, key: str) -> Any:
-        if key not in self.obj:
-            raise InputError("required field is missing", field=self._field(key), id=self.id)
-        return self.obj[key]
-
-    def string(self, key: str) -> str:
-        value = self.raw(key)
-        if not isinstance(value, str) or not value:
-            raise InputError(
-                f"must be a non-empty string, got {_kind(value)}",
-                field=self._field(key),
-                id=self.id,
-            )
-        return value
-
-    def number(
-        self,
-        key: str,
-        default: float | None = None,
-        *,
-        minimum: float | None = None,
-        positive: bool = False,
-    ) -> float:
-        if key not in self.obj and default is not None:
-            return default
-        return _number(self.raw(key), self._field(key), self.id, minimum=minimum, positive=positive)
-
-    def integer(self, key: str, *, minimum: int | None = None) -> int:
-        value = self.raw(key)
-        if isinstance(value, bool) or not isinstance(value, int):
-            if isinstance(value, float) and value.is_integer():
-                value = int(value)
-            else:
-                raise InputError(
-                    f"must be an integer, got {_kind(value)}", field=self._field(key), id=self.id
-                )
-        if minimum is not None and value < minimum:
-            raise InputError(
-                f"must be >= {minimum}, got {value}", field=self._field(key), id=self.id
-            )
-        return int(value)
-
-    def point(self, key: str) -> Point:
-        return _point(self.raw(key), self._field(key), self.id)
-
-    def items(self, key: str, default_empty: bool = False) -> list[Any]:
-        if key not in self.obj and default_empty:
-            return []
-        value = self.raw(key)
-        if not isinstance(value, list):
-            raise InputError(
-                f"must be a list, got {_kind(value)}", field=self._field(key), id=self.id
-            )
-        return value
-
-
-def _kind(value: Any) -> str:
-    if value is None:
-        return "null"
-    if isinstance(value, bool):
-        return f"boolean {str(value).lower()}"
-    if isinstance(value, str):
-        return f"string {value!r}"
-    if isinstance(value, (int, float)):
-        return f"number {value!r}"
-    if isinstance(value, list):
-        return f"a list of {len(value)}"
-    return type(value).__name__.replace("dict", "object")
-
-
-def _number(
-    value: Any, field: str, id: str | None, *, minimum: float | None = None, positive: bool = False
-) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise InputError(f"must be a number, got {_kind(value)}", field=field, id=id)
-    value = float(value)
-    if not math.isfinite(value):
-        raise InputError(f"must be finite, got {value}", field=field, id=id)
-    if positive and value <= 0:
-        raise InputError(f"must be > 0, got {value}", field=field, id=id)
-    if minimum is not None and value < minimum:
-        raise InputError(f"must be >= {minimum}, got {value}", field=field, id=id)
-    return value
-
-
-def _point(value: Any, field: str, id: str | None) -> Point:
-    if not isinstance(value, list) or len(value) != 2:
-        raise InputError(f"must be a point [x, y], got {_kind(value)}", field=field, id=id)
-    return (_number(value[0], f"{field}[0]", id), _number(value[1], f"{field}[1]", id))
-
-
-def _item_id(item: Any, where: str) -> str:
-    reader = _Reader(item, where)
-    return reader.string("id")
-
-
-# -- instances -------------------------------------------------------------------------------
 def parse_instance(data: Any, *, source: str = "", require_reachable: bool = True) -> Instance:
     """Build a validated :class:`Instance` from decoded JSON.
 
@@ -198,7 +75,7 @@ def parse_instance(data: Any, *, source: str = "", require_reachable: bool = Tru
 
 
 def _parse_instance(data: Any) -> Instance:
-    top = _Reader(data, "")
+    top = FieldReader(data, "")
     top.only(_INSTANCE_FIELDS)
     version = top.integer("schema_version")
     if version != SCHEMA_VERSION:
@@ -210,14 +87,14 @@ def _parse_instance(data: Any) -> Instance:
     trucks = []
     for i, item in enumerate(top.items("trucks")):
         where = f"trucks[{i}]"
-        tid = _item_id(item, where)
-        r = _Reader(item, where, tid)
+        tid = item_id(item, where)
+        r = FieldReader(item, where, tid)
         r.only({"id", "start", "end", "drones"})
         trucks.append(Truck(tid, r.point("start"), r.point("end"), r.integer("drones", minimum=1)))
 
     drone = DroneSpec()
     if top.has("drone"):
-        r = _Reader(top.raw("drone"), "drone")
+        r = FieldReader(top.raw("drone"), "drone")
         r.only({"speed_kmh", "max_flight_min", "handling_min"})
         drone = DroneSpec(
             speed_kmh=r.number("speed_kmh", drone.speed_kmh, positive=True),
@@ -228,16 +105,16 @@ def _parse_instance(data: Any) -> Instance:
     parking = []
     for i, item in enumerate(top.items("parking_points")):
         where = f"parking_points[{i}]"
-        pid = _item_id(item, where)
-        r = _Reader(item, where, pid)
+        pid = item_id(item, where)
+        r = FieldReader(item, where, pid)
         r.only({"id", "x", "y"})
         parking.append(ParkingPoint(pid, r.number("x"), r.number("y")))
 
     customers = []
     for i, item in enumerate(top.items("customers", default_empty=True)):
         where = f"customers[{i}]"
-        cid = _item_id(item, where)
-        r = _Reader(item, where, cid)
+        cid = item_id(item, where)
+        r = FieldReader(item, where, cid)
         r.only({"id", "x", "y", "reward", "parking_point"})
         pp = (
             r.string("parking_point")
@@ -251,27 +128,27 @@ def _parse_instance(data: Any) -> Instance:
     obstacles = []
     for i, item in enumerate(top.items("obstacles", default_empty=True)):
         where = f"obstacles[{i}]"
-        oid = _item_id(item, where)
-        r = _Reader(item, where, oid)
+        oid = item_id(item, where)
+        r = FieldReader(item, where, oid)
         r.only({"id", "polygon"})
         poly = r.items("polygon")
-        pts = tuple(_point(v, f"{where}.polygon[{j}]", oid) for j, v in enumerate(poly))
+        pts = tuple(point(v, f"{where}.polygon[{j}]", oid) for j, v in enumerate(poly))
         obstacles.append(Obstacle(oid, pts))
 
     horizon = 480.0
     if top.has("reward_decay"):
-        r = _Reader(top.raw("reward_decay"), "reward_decay")
+        r = FieldReader(top.raw("reward_decay"), "reward_decay")
         r.only({"horizon_min"})
         horizon = r.number("horizon_min", horizon, positive=True)
 
     tolerance: float | None = 0.3
     if top.has("balance_tolerance"):
         raw = top.raw("balance_tolerance")
-        tolerance = None if raw is None else _number(raw, "balance_tolerance", None, minimum=0.0)
+        tolerance = None if raw is None else number(raw, "balance_tolerance", None, minimum=0.0)
 
     objective = Objective()
     if top.has("objective"):
-        r = _Reader(top.raw("objective"), "objective")
+        r = FieldReader(top.raw("objective"), "objective")
         r.only({"reward", "delivery_time", "makespan", "flight_time"})
         objective = Objective(
             reward=r.number("reward", objective.reward, minimum=0.0),
@@ -371,7 +248,7 @@ def parse_solution(data: Any, *, source: str = "") -> Solution:
 
 
 def _parse_solution(data: Any) -> Solution:
-    top = _Reader(data, "")
+    top = FieldReader(data, "")
     version = top.integer("schema_version") if top.has("schema_version") else SCHEMA_VERSION
     if version != SCHEMA_VERSION:
         raise InputError(
@@ -379,14 +256,14 @@ def _parse_solution(data: Any) -> Solution:
         )
     routes = []
     for i, item in enumerate(top.items("routes")):
-        r = _Reader(item, f"routes[{i}]")
+        r = FieldReader(item, f"routes[{i}]")
         truck = r.string("truck")
-        r = _Reader(item, f"routes[{i}]", truck)
+        r = FieldReader(item, f"routes[{i}]", truck)
         stops = r.items("stops")
         for j, s in enumerate(stops):
             if not isinstance(s, str):
                 raise InputError(
-                    f"must be a parking point id, got {_kind(s)}",
+                    f"must be a parking point id, got {kind(s)}",
                     field=f"routes[{i}].stops[{j}]",
                     id=truck,
                 )
@@ -394,9 +271,9 @@ def _parse_solution(data: Any) -> Solution:
     sorties = []
     for i, item in enumerate(top.items("sorties")):
         where = f"sorties[{i}]"
-        r = _Reader(item, where)
+        r = FieldReader(item, where)
         customer = r.string("customer")
-        r = _Reader(item, where, customer)
+        r = FieldReader(item, where, customer)
         flight = (
             r.number("flight_min", minimum=0.0)
             if r.has("flight_min") and r.raw("flight_min") is not None
@@ -405,7 +282,7 @@ def _parse_solution(data: Any) -> Solution:
         path = None
         if r.has("path") and r.raw("path") is not None:
             path = tuple(
-                _point(v, f"{where}.path[{j}]", customer) for j, v in enumerate(r.items("path"))
+                point(v, f"{where}.path[{j}]", customer) for j, v in enumerate(r.items("path"))
             )
         sorties.append(
             Sortie(
