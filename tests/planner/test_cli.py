@@ -126,3 +126,61 @@ def test_generate_matches_bundled_instance(tmp_path: Path):
     data = json.loads(out.read_text())
     assert len(data["trucks"]) == 3
     assert run("generate", "--preset", "paper-xl", "-o", out).returncode == 2
+
+
+def _write(path: Path, data: dict) -> Path:
+    path.write_text(json.dumps(data))
+    return path
+
+
+def test_mip_on_balance_infeasible_instance_exits_3(tmp_path: Path):
+    # One parking point, two trucks parked at the depot: whichever truck takes the stop,
+    # the other's route time is 0, so no plan meets max T <= 1.3 min T.
+    inst = _write(
+        tmp_path / "unbalanced.json",
+        {
+            "schema_version": 1,
+            "name": "unbalanced",
+            "trucks": [
+                {"id": "t0", "start": [0, 0], "end": [0, 0], "drones": 1},
+                {"id": "t1", "start": [0, 0], "end": [0, 0], "drones": 1},
+            ],
+            "parking_points": [{"id": "p0", "x": 3.0, "y": 0.0}],
+            "customers": [{"id": "c0", "x": 3.0, "y": 1.0, "parking_point": "p0"}],
+        },
+    )
+    out = tmp_path / "best.json"
+    res = run("solve", inst, "-m", "mip", "--time-limit", "20", "-o", out)
+    assert res.returncode == 3, res.stdout + res.stderr
+    assert "INFEASIBLE" in res.stdout
+    assert json.loads(out.read_text())["status"] == "INFEASIBLE"
+
+
+def test_place_on_instance_without_parking_points(tmp_path: Path):
+    data = json.loads((ROOT / "instances/paper-s.json").read_text())
+    data["parking_points"] = []
+    for c in data["customers"]:
+        c.pop("parking_point", None)
+    bare = _write(tmp_path / "bare.json", data)
+    assert run("validate", bare).returncode == 2  # nobody is in range without parking points
+    out = tmp_path / "placed.json"
+    res = run("place", bare, "-o", out)
+    assert res.returncode == 0, res.stderr
+    assert "after" in res.stdout
+    assert run("validate", out).returncode == 0
+    assert json.loads(out.read_text())["parking_points"]
+
+
+def test_import_tsplib_then_solve(tmp_path: Path):
+    tsp = ROOT.parent / "shared" / "benchmarks" / "tsplib" / "eil51.tsp"
+    if not tsp.exists():
+        pytest.skip("../shared/benchmarks/tsplib is absent")
+    out = tmp_path / "eil51.json"
+    res = run("import-tsplib", tsp, "-o", out)
+    assert res.returncode == 0, res.stderr
+    data = json.loads(out.read_text())
+    assert len(data["parking_points"]) == 51 and data["customers"] == []
+    assert data["objective"]["makespan"] == 1.0 and data["balance_tolerance"] is None
+    solved = run("solve", out, "-m", "greedy", "--json")
+    assert solved.returncode == 0, solved.stderr
+    assert json.loads(solved.stdout)["makespan_min"] > 400  # eil51's optimum is 426
