@@ -395,6 +395,3 @@ def path_problem(instance: Instance, s: Sortie, flight: float) -> str:
     if needed > flight + TIME_TOLERANCE_MIN:
         return f"path needs {needed:.6g} min, more than its flight_min {flight:.6g}"
     return ""
-
-
-_path_problem = path_problem  # former private name, kept for callers being migrated
