@@ -32,11 +32,6 @@ class StopJobs:
     flight_min: np.ndarray
     reward: np.ndarray
 
-    @property
-    def busy_min(self) -> np.ndarray:
-        """Drone occupation per job; the handling time is added by the caller."""
-        return self.flight_min
-
 
 @dataclass(frozen=True)
 class PlanData:
