@@ -350,7 +350,12 @@ def _check_sorties(
                 f"{s.customer!r} must be served from {customer.parking_point!r}, "
                 f"not {s.parking_point!r}",
             )
-        shortest = instance.shortest_flight_min(s.parking_point, s.customer)
+        # A sortie without flight_min already flies the shortest time (_sortie_flight).
+        shortest = (
+            flight
+            if s.flight_min is None
+            else instance.shortest_flight_min(s.parking_point, s.customer)
+        )
         if not flight >= shortest - eps:
             chk.add(
                 "too_fast",
