@@ -1,7 +1,9 @@
 """Multi-drone RL stage: a drone-stop environment, parameter-shared PPO and baselines.
 
-``import rl`` stays light (numpy, gymnasium, pettingzoo): torch and stable-baselines3 are
-imported only by :mod:`rl.train`, :mod:`rl.policy` and :func:`load_policy`.
+``import rl`` stays light (numpy, gymnasium): the environment classes load on first use
+(module ``__getattr__``), so that the ``planner`` CLI starts fast; torch and
+stable-baselines3 are imported only by :mod:`rl.train`, :mod:`rl.policy` and
+:func:`load_policy`.
 """
 
 from __future__ import annotations
@@ -17,9 +19,9 @@ from rl.config import (
     ScenarioConfig,
     StopScenario,
 )
-from rl.env import DroneStopEnv, DroneStopParallelEnv, parallel_env
 
 if TYPE_CHECKING:
+    from rl.env import DroneStopEnv, DroneStopParallelEnv, parallel_env
     from rl.fly import FlownSortie
     from rl.policy import SharedPolicy
 
@@ -27,6 +29,17 @@ GYM_ID = "TruckDrone/DroneStop-v0"
 
 if GYM_ID not in gymnasium.registry:
     gymnasium.register(id=GYM_ID, entry_point="rl.env:DroneStopEnv")
+
+
+_LAZY_ENV = ("DroneStopEnv", "DroneStopParallelEnv", "parallel_env")
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY_ENV:
+        import rl.env
+
+        return getattr(rl.env, name)
+    raise AttributeError(f"module 'rl' has no attribute {name!r}")
 
 
 def load_policy(path: str | None = None) -> SharedPolicy:
