@@ -1,9 +1,9 @@
-"""Vectorised obstacle geometry for the environment (numpy only, no shapely per step).
+"""Obstacle geometry for the environment (compiled kernels per step, shapely only at setup).
 
 Obstacles are split into convex pieces (a convex polygon is its own piece; a non-convex one
 is cut into constrained-Delaunay triangles once, with shapely). A segment *enters* an
 obstacle when it meets the interior of a piece; touching a boundary or a vertex is allowed,
-as in the spec. The test is the separating-axis theorem, batched over segments x pieces.
+as in the spec. The test is the separating-axis theorem (:func:`rl.kernels.enters`).
 
 :class:`Geodesics` gives exact obstacle-aware distances from many points to fixed targets:
 the shortest path bends only at obstacle vertices, so with the vertex-to-target distances
@@ -19,8 +19,10 @@ import shapely
 from scipy.sparse.csgraph import csgraph_from_dense, shortest_path
 from shapely import Polygon
 
+from rl import kernels
+
 Point = tuple[float, float]
-_EPS = 1e-9
+_EPS = kernels.EPS
 
 
 def _is_convex(poly: np.ndarray) -> bool:
@@ -58,7 +60,6 @@ class Obstacles:
     def __init__(self, polygons: Sequence[Sequence[Point]]) -> None:
         self.polygons = [np.asarray(p, dtype=float).reshape(-1, 2) for p in polygons]
         pieces = convex_pieces(polygons)
-        self._concave = [p for p in self.polygons if not _is_convex(p)]
         self.n_pieces = len(pieces)
         vmax = max((len(p) for p in pieces), default=3)
         verts = np.zeros((self.n_pieces, vmax, 2))
@@ -85,8 +86,19 @@ class Obstacles:
         self.vertices = np.concatenate(self.polygons) if self.polygons else np.zeros((0, 2))
         lo = self._verts.min(axis=1) if self.n_pieces else np.zeros((0, 2))
         hi = self._verts.max(axis=1) if self.n_pieces else np.zeros((0, 2))
-        self._lo_x, self._lo_y = lo[:, 0] + _EPS, lo[:, 1] + _EPS
-        self._hi_x, self._hi_y = hi[:, 0] - _EPS, hi[:, 1] - _EPS
+        # Bounding boxes shrunk by the tolerance: only overlapping pieces are tested.
+        box = np.column_stack([lo + _EPS, hi - _EPS]) if self.n_pieces else np.zeros((0, 4))
+        concave = [p for p in self.polygons if not _is_convex(p)]
+        cverts = np.concatenate(concave) if concave else np.zeros((0, 2))
+        coff = np.cumsum([0, *(len(p) for p in concave)]) if concave else np.zeros(0, dtype=int)
+        #: Everything :func:`rl.kernels.enters` needs, as contiguous arrays.
+        self.geom = tuple(
+            np.ascontiguousarray(x)
+            for x in (verts, normals, valid, self._pmin, self._pmax, box, cverts,
+                      coff.astype(np.int64))
+        )  # fmt: skip
+        self.edge_start = np.ascontiguousarray(self.edges[:, 0])
+        self.edge_vec = np.ascontiguousarray(self.edges[:, 1] - self.edges[:, 0])
 
     def segments_enter(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """Whether each segment ``a[i] -> b[i]`` meets an obstacle interior.
@@ -101,74 +113,11 @@ class Obstacles:
         numpy.ndarray
             Boolean array of the broadcast shape without the last axis.
         """
-        a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
-        if a.shape != b.shape:
-            a, b = np.broadcast_arrays(a, b)
+        a, b = np.broadcast_arrays(np.asarray(a, dtype=float), np.asarray(b, dtype=float))
         shape = a.shape[:-1]
-        if self.n_pieces == 0:
-            return np.zeros(shape, dtype=bool)
-        a2 = a.reshape(-1, 2)
-        b2 = b.reshape(-1, 2)
-        s_lo = np.minimum(a2, b2)
-        s_hi = np.maximum(a2, b2)
-        # Bounding boxes first: only overlapping (segment, piece) pairs are tested.
-        box = (
-            (s_lo[:, None, 0] < self._hi_x)
-            & (s_lo[:, None, 1] < self._hi_y)
-            & (s_hi[:, None, 0] > self._lo_x)
-            & (s_hi[:, None, 1] > self._lo_y)
-        )
-        si, pi = np.nonzero(box)
-        hit = np.zeros(len(a2), dtype=bool)
-        if len(si) == 0:
-            return hit.reshape(shape)
-        sa, sb = a2[si], b2[si]
-        nrm = self._normals[pi]  # (Q, V, 2)
-        pa = np.einsum("qd,qvd->qv", sa, nrm)
-        pb = np.einsum("qd,qvd->qv", sb, nrm)
-        smin, smax = np.minimum(pa, pb), np.maximum(pa, pb)
-        sep = (smax <= self._pmin[pi] + _EPS) | (self._pmax[pi] <= smin + _EPS)
-        sep &= self._valid[pi]
-        separated = sep.any(axis=1)
-        d = sb - sa
-        m = np.stack([-d[:, 1], d[:, 0]], axis=1)
-        ml = np.hypot(m[:, 0], m[:, 1])
-        okm = ml > 1e-12
-        m = np.where(okm[:, None], m / np.where(okm, ml, 1.0)[:, None], 0.0)
-        pv = np.einsum("qvd,qd->qv", self._verts[pi], m)
-        c = np.einsum("qd,qd->q", sa, m)
-        sep_m = okm & ((pv.max(axis=1) <= c + _EPS) | (pv.min(axis=1) >= c - _EPS))
-        enter = ~(separated | sep_m)
-        hit[si[enter]] = True
-        if self._concave:
-            # A segment along an internal diagonal of a triangulated polygon touches its
-            # triangles only on their boundaries: its midpoint is strictly inside, though.
-            hit |= self._strictly_inside_concave(0.5 * (a2 + b2))
-        return hit.reshape(shape)
-
-    def _strictly_inside_concave(self, pts: np.ndarray) -> np.ndarray:
-        inside = np.zeros(len(pts), dtype=bool)
-        for poly in self._concave:
-            lo, hi = poly.min(axis=0), poly.max(axis=0)
-            cand = np.nonzero(np.all((pts > lo + _EPS) & (pts < hi - _EPS), axis=1))[0]
-            if len(cand) == 0:
-                continue
-            q = pts[cand][:, None, :]
-            p0, p1 = poly[None], np.roll(poly, -1, axis=0)[None]
-            crosses = ((p0[..., 1] > q[..., 1]) != (p1[..., 1] > q[..., 1])) & (
-                q[..., 0]
-                < p0[..., 0]
-                + (q[..., 1] - p0[..., 1])
-                * (p1[..., 0] - p0[..., 0])
-                / np.where(p1[..., 1] != p0[..., 1], p1[..., 1] - p0[..., 1], 1.0)
-            )
-            odd = crosses.sum(axis=1) % 2 == 1
-            e = p1 - p0
-            el = np.maximum(np.einsum("...d,...d->...", e, e), 1e-24)
-            tt = np.clip(np.einsum("...d,...d->...", q - p0, e) / el, 0.0, 1.0)
-            near = np.hypot(*(p0 + tt[..., None] * e - q).transpose(2, 0, 1)).min(axis=1)
-            inside[cand] |= odd & (near > 1e-7)
-        return inside
+        a2 = np.ascontiguousarray(a.reshape(-1, 2))
+        b2 = np.ascontiguousarray(b.reshape(-1, 2))
+        return np.asarray(kernels.segments_enter(a2, b2, self.geom)).reshape(shape)
 
     def contains(self, points: np.ndarray) -> np.ndarray:
         """Whether each point lies strictly inside an obstacle."""
@@ -180,25 +129,9 @@ class Obstacles:
 
         Returns an ``(n, r)`` array, capped at ``max_km``.
         """
-        n, r = len(origins), len(dirs)
-        out = np.full((n, r), max_km)
-        if len(self.edges) == 0 or n == 0:
-            return out
-        p = self.edges[:, 0]  # (E, 2)
-        e = self.edges[:, 1] - p
-        o = origins[:, None, None, :]
-        d = dirs[None, :, None, :]
-        denom = d[..., 0] * e[None, None, :, 1] - d[..., 1] * e[None, None, :, 0]
-        w = p[None, None] - o  # (n, 1, E, 2)
-        t = (w[..., 0] * e[None, None, :, 1] - w[..., 1] * e[None, None, :, 0]) / np.where(
-            np.abs(denom) > 1e-12, denom, np.inf
-        )
-        u = (w[..., 0] * d[..., 1] - w[..., 1] * d[..., 0]) / np.where(
-            np.abs(denom) > 1e-12, denom, np.inf
-        )
-        ok = (t >= 0) & (u >= 0) & (u <= 1) & (np.abs(denom) > 1e-12)
-        t = np.where(ok, t, np.inf).min(axis=2)
-        return np.minimum(out, t)
+        o = np.ascontiguousarray(origins, dtype=float).reshape(-1, 2)
+        d = np.ascontiguousarray(dirs, dtype=float).reshape(-1, 2)
+        return np.asarray(kernels.rays(o, d, self.edge_start, self.edge_vec, float(max_km)))
 
 
 class Geodesics:
@@ -256,37 +189,14 @@ class Geodesics:
         extra_blocked : numpy.ndarray
             ``(n, e)`` whether each extra segment enters an obstacle.
         """
-        pts = np.asarray(points, dtype=float).reshape(-1, 2)
+        pts = np.ascontiguousarray(points, dtype=float).reshape(-1, 2)
         n = len(pts)
-        tg = self.targets
-        nt, nv = len(tg), len(self.vertices)
-        ends = [
-            np.broadcast_to(tg[None], (n, nt, 2)),
-            np.broadcast_to(self.vertices[None], (n, nv, 2)),
-        ]
-        ne = 0
-        if extra is not None:
-            ends.append(extra)
-            ne = extra.shape[1]
-        allends = np.concatenate(ends, axis=1)
-        blocked = self.obstacles.segments_enter(pts[:, None, :], allends)
-        vis_t = ~blocked[:, :nt]
-        rel_t = tg[None, :, :] - pts[:, None, :]
-        d_t = np.hypot(rel_t[..., 0], rel_t[..., 1])
-        dist = np.where(vis_t, d_t, np.inf)
-        way = rel_t
-        if nv:
-            vis_v = ~blocked[:, nt : nt + nv]
-            rel_v = self.vertices[None, :, :] - pts[:, None, :]
-            d_v = np.hypot(rel_v[..., 0], rel_v[..., 1])
-            d_v = np.where(vis_v & (d_v > 1e-9), d_v, np.inf)
-            via = d_v[:, :, None] + self.vt[None, :, :]  # (n, v, t)
-            best = via.argmin(axis=1)
-            via_d = np.take_along_axis(via, best[:, None, :], axis=1)[:, 0, :]
-            use_v = via_d < dist - 1e-12
-            dist = np.where(use_v, via_d, dist)
-            way_v = np.take_along_axis(rel_v, best[:, :, None], axis=1)
-            way = np.where(use_v[..., None], way_v, rel_t)
-        norm = np.hypot(way[..., 0], way[..., 1])
-        direction = np.where(norm[..., None] > 1e-12, way / np.maximum(norm, 1e-12)[..., None], 0.0)
-        return dist, direction, blocked[:, nt + nv : nt + nv + ne]
+        ext = np.zeros((n, 0, 2)) if extra is None else np.ascontiguousarray(extra, dtype=float)
+        dist = np.empty((n, len(self.targets)))
+        direction = np.empty((n, len(self.targets), 2))
+        blocked = np.empty((n, ext.shape[1]), dtype=bool)
+        kernels.geodesics(
+            pts, ext, self.targets, self.vertices, self.vt, self.obstacles.geom,
+            dist, direction, blocked,
+        )  # fmt: skip
+        return dist, direction, blocked

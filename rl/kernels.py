@@ -1,0 +1,190 @@
+"""Compiled geometry kernels of the environment: segment tests, rays and geodesic queries.
+
+Each simulation step asks hundreds of tiny geometric questions (does this move enter an
+obstacle, which target is visible from which drone); as numpy array expressions each one costs
+a few microseconds of call overhead, so they are plain loops compiled with numba instead
+(``cache=True``: compiled once per machine, then loaded from ``__pycache__``).
+
+The obstacle geometry travels as one tuple ``geom`` of arrays built by
+:class:`rl.geom.Obstacles` (see :func:`pack_geometry`). The arithmetic follows the numpy
+formulation it replaced operation by operation, so results are bit-identical: the shipped
+policies see exactly the observations they were trained on.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+#: Tolerance of the separating-axis and inside tests (km): touching is not entering.
+EPS = 1e-9
+
+
+@njit(cache=True)
+def inside_concave(qx: float, qy: float, cverts: np.ndarray, coff: np.ndarray) -> bool:
+    """Whether ``(qx, qy)`` lies strictly inside one of the concave polygons.
+
+    ``cverts`` holds the polygons' vertices one after another, polygon ``j`` being
+    ``cverts[coff[j]:coff[j + 1]]``. Even-odd crossing rule; a point within ``1e-7`` km of
+    the boundary is not inside.
+    """
+    for j in range(len(coff) - 1):
+        s, e = coff[j], coff[j + 1]
+        lox, loy, hix, hiy = np.inf, np.inf, -np.inf, -np.inf
+        for v in range(s, e):
+            lox, hix = min(lox, cverts[v, 0]), max(hix, cverts[v, 0])
+            loy, hiy = min(loy, cverts[v, 1]), max(hiy, cverts[v, 1])
+        if not (qx > lox + EPS and qy > loy + EPS and qx < hix - EPS and qy < hiy - EPS):
+            continue
+        crossings = 0
+        near = np.inf
+        for v in range(s, e):
+            w = v + 1 if v + 1 < e else s
+            p0x, p0y, p1x, p1y = cverts[v, 0], cverts[v, 1], cverts[w, 0], cverts[w, 1]
+            den = p1y - p0y if p1y != p0y else 1.0
+            if ((p0y > qy) != (p1y > qy)) and qx < p0x + (qy - p0y) * (p1x - p0x) / den:
+                crossings += 1
+            ex, ey = p1x - p0x, p1y - p0y
+            el = max(ex * ex + ey * ey, 1e-24)
+            tt = min(max(((qx - p0x) * ex + (qy - p0y) * ey) / el, 0.0), 1.0)
+            near = min(near, math.hypot(p0x + tt * ex - qx, p0y + tt * ey - qy))
+        if crossings % 2 == 1 and near > 1e-7:
+            return True
+    return False
+
+
+@njit(cache=True)
+def enters(ax: float, ay: float, bx: float, by: float, geom: tuple) -> bool:  # type: ignore[type-arg]
+    """Whether the segment ``a -> b`` meets the interior of an obstacle.
+
+    Separating-axis test against every convex piece whose bounding box it overlaps (the
+    piece's edge normals and the segment's normal are the candidate axes), then, for
+    triangulated concave polygons, whether its midpoint is strictly inside (a segment along
+    an internal diagonal touches its triangles only on their boundaries).
+    """
+    verts, normals, valid, pmin, pmax, box, cverts, coff = geom
+    if verts.shape[0] == 0:
+        return False
+    slox, sloy, shix, shiy = min(ax, bx), min(ay, by), max(ax, bx), max(ay, by)
+    mx, my = -(by - ay), bx - ax
+    ml = math.hypot(mx, my)
+    okm = ml > 1e-12
+    if okm:
+        mx, my = mx / ml, my / ml
+    c = ax * mx + ay * my
+    for p in range(verts.shape[0]):
+        if not (slox < box[p, 2] and sloy < box[p, 3] and shix > box[p, 0] and shiy > box[p, 1]):
+            continue
+        separated = False
+        for v in range(verts.shape[1]):
+            if not valid[p, v]:
+                continue
+            nx, ny = normals[p, v, 0], normals[p, v, 1]
+            pa, pb = ax * nx + ay * ny, bx * nx + by * ny
+            if max(pa, pb) <= pmin[p, v] + EPS or pmax[p, v] <= min(pa, pb) + EPS:
+                separated = True
+                break
+        if separated:
+            continue
+        if okm:
+            lo, hi = np.inf, -np.inf
+            for v in range(verts.shape[1]):
+                pv = verts[p, v, 0] * mx + verts[p, v, 1] * my
+                lo, hi = min(lo, pv), max(hi, pv)
+            if hi <= c + EPS or lo >= c - EPS:
+                continue
+        return True
+    return len(coff) > 1 and inside_concave(0.5 * (ax + bx), 0.5 * (ay + by), cverts, coff)
+
+
+@njit(cache=True)
+def segments_enter(a: np.ndarray, b: np.ndarray, geom: tuple) -> np.ndarray:  # type: ignore[type-arg]
+    """:func:`enters` for each segment ``a[i] -> b[i]`` of two ``(N, 2)`` arrays."""
+    out = np.zeros(a.shape[0], dtype=np.bool_)
+    for i in range(a.shape[0]):
+        out[i] = enters(a[i, 0], a[i, 1], b[i, 0], b[i, 1], geom)
+    return out
+
+
+@njit(cache=True)
+def ray_hits(ox: float, oy: float, dx: float, dy: float, p: np.ndarray, e: np.ndarray) -> float:
+    """Distance along the ray ``o + t d`` to the first of the edges ``p[j] -> p[j] + e[j]``."""
+    best = np.inf
+    for j in range(p.shape[0]):
+        den = dx * e[j, 1] - dy * e[j, 0]
+        if not abs(den) > 1e-12:
+            continue
+        wx, wy = p[j, 0] - ox, p[j, 1] - oy
+        t = (wx * e[j, 1] - wy * e[j, 0]) / den
+        u = (wx * dy - wy * dx) / den
+        if t >= 0 and u >= 0 and u <= 1:
+            best = min(best, t)
+    return best
+
+
+@njit(cache=True)
+def rays(
+    origins: np.ndarray, dirs: np.ndarray, p: np.ndarray, e: np.ndarray, max_km: float
+) -> np.ndarray:
+    """``(n, r)`` distances along each ray to the first obstacle edge, capped at ``max_km``."""
+    out = np.empty((origins.shape[0], dirs.shape[0]))
+    for i in range(origins.shape[0]):
+        for r in range(dirs.shape[0]):
+            t = ray_hits(origins[i, 0], origins[i, 1], dirs[r, 0], dirs[r, 1], p, e)
+            out[i, r] = min(max_km, t)
+    return out
+
+
+@njit(cache=True)
+def geodesics(
+    pts: np.ndarray,
+    extra: np.ndarray,
+    targets: np.ndarray,
+    verts: np.ndarray,
+    vt: np.ndarray,
+    geom: tuple,  # type: ignore[type-arg]
+    dist: np.ndarray,
+    way: np.ndarray,
+    extra_blocked: np.ndarray,
+) -> None:
+    """Geodesic distances and first-waypoint directions, written into the outputs.
+
+    The shortest path from a point bends only at obstacle vertices, so it is the straight
+    segment when the target is visible, else the best visible vertex ``v`` plus the
+    precomputed ``vt[v, target]``. ``dist (n, t)``, ``way (n, t, 2)`` (unit vectors, zero at
+    the target) and ``extra_blocked (n, e)`` (whether ``pts[i] -> extra[i, j]`` enters an
+    obstacle) are filled in.
+    """
+    nt, nv = targets.shape[0], verts.shape[0]
+    d_v = np.empty(nv)
+    for i in range(pts.shape[0]):
+        px, py = pts[i, 0], pts[i, 1]
+        for v in range(nv):
+            rx, ry = verts[v, 0] - px, verts[v, 1] - py
+            dv = math.hypot(rx, ry)
+            ok = dv > 1e-9 and not enters(px, py, verts[v, 0], verts[v, 1], geom)
+            d_v[v] = dv if ok else np.inf
+        for t in range(nt):
+            wx, wy = targets[t, 0] - px, targets[t, 1] - py
+            d = np.inf
+            if not enters(px, py, targets[t, 0], targets[t, 1], geom):
+                d = math.hypot(wx, wy)
+            if nv:
+                best, via = 0, d_v[0] + vt[0, t]
+                for v in range(1, nv):
+                    x = d_v[v] + vt[v, t]
+                    if x < via:
+                        best, via = v, x
+                if via < d - 1e-12:
+                    d = via
+                    wx, wy = verts[best, 0] - px, verts[best, 1] - py
+            dist[i, t] = d
+            norm = math.hypot(wx, wy)
+            if norm > 1e-12:
+                way[i, t, 0], way[i, t, 1] = wx / norm, wy / norm
+            else:
+                way[i, t, 0], way[i, t, 1] = 0.0, 0.0
+        for j in range(extra.shape[1]):
+            extra_blocked[i, j] = enters(px, py, extra[i, j, 0], extra[i, j, 1], geom)
