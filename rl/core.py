@@ -1,4 +1,4 @@
-"""The drone-stop simulation, vectorised over drones with numpy.
+"""The drone-stop simulation, one compiled step over all drones (:mod:`rl.kernels_sim`).
 
 One truck is parked; its drones fly one parcel per sortie. Drone states:
 
@@ -23,14 +23,16 @@ DONE or LOST and is truncated after ``max_steps`` steps.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
+from rl import kernels_sim as ks
 from rl.config import EnvOptions
 from rl.geom import Geodesics, Obstacles
 from rl.world import Layout
 
-LOADING, READY, FLYING, DONE, LOST = 0, 1, 2, 3, 4
+LOADING, READY, FLYING, DONE, LOST = ks.LOADING, ks.READY, ks.FLYING, ks.DONE, ks.LOST
 _S = np.sqrt(0.5)
 #: Action directions: 0 hover, 1 N (forward), 2 S (backward), 3 W (left), 4 E (right),
 #: then 5 NE, 6 NW, 7 SE, 8 SW.
@@ -66,16 +68,6 @@ class Stats:
     sorties: list[Sortie] = field(default_factory=list)
 
 
-def _seg_point_dist(a: np.ndarray, b: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Distance from points ``p (C,2)`` to segments ``a->b (N,2)``: ``(N,C)`` and parameter."""
-    ab = b - a
-    den = np.einsum("nd,nd->n", ab, ab)
-    t = np.einsum("ncd,nd->nc", p[None] - a[:, None], ab) / np.where(den > 0, den, 1.0)[:, None]
-    t = np.clip(np.where(den[:, None] > 0, t, 0.0), 0.0, 1.0)
-    closest = a[:, None] + t[..., None] * ab[:, None]
-    return np.hypot(*(closest - p[None]).transpose(2, 0, 1)), t
-
-
 class DroneSim:
     """State and dynamics of one stop; the envs in :mod:`rl.env` wrap it.
 
@@ -96,29 +88,61 @@ class DroneSim:
         n, c = layout.n_drones, len(layout.customers)
         self.n, self.c = n, c
         self.obstacles = Obstacles(layout.obstacles)  # type: ignore[arg-type]
-        self.geo = Geodesics(self.obstacles, np.vstack([layout.customers, layout.truck[None]]))
+        customers = np.ascontiguousarray(layout.customers, dtype=float).reshape(c, 2)
+        truck = np.ascontiguousarray(layout.truck, dtype=float)
+        self.geo = Geodesics(self.obstacles, np.vstack([customers, truck[None]]))
         spec = layout.drone
         self.step_km = spec.speed_kmh / 60.0 * options.dt_min
         self.battery_steps = max(1, round(spec.max_flight_min / options.dt_min))
         self.load_steps = round(spec.handling_min / options.dt_min)
-        self.dirs = DIRECTIONS[: options.n_actions]
+        self.dirs = np.ascontiguousarray(DIRECTIONS[: options.n_actions])
         self.shortest_min = 2.0 * self.geo.tt[-1, :c] / spec.speed_kmh * 60.0
         self.t = 0
-        self.pos = np.repeat(layout.truck[None], n, axis=0)
+        self.pos = np.repeat(truck[None], n, axis=0)
         self.vel = np.zeros((n, 2))
-        self.battery = np.full(n, self.battery_steps)
+        self.battery = np.full(n, self.battery_steps, dtype=np.int64)
         self.carrying = np.zeros(n, dtype=bool)
-        self.status = np.full(n, LOADING)
-        self.load_left = np.full(n, self.load_steps)
+        self.status = np.full(n, LOADING, dtype=np.int64)
+        self.load_left = np.full(n, self.load_steps, dtype=np.int64)
         self.served = np.zeros(c, dtype=bool)
-        self.served_by = np.full(c, -1)
+        self.served_by = np.full(c, -1, dtype=np.int64)
         self.served_min = np.full(c, np.nan)
         self.in_contact = np.zeros((n, n), dtype=bool)
+        self.G = np.empty((n, c + 1))
+        self.W = np.empty((n, c + 1, 2))
+        self.move_ok = np.empty((n, len(self.dirs)), dtype=bool)
         self.stats = Stats()
         self.current: list[Sortie | None] = [None] * n
-        self._finish_loading()
+        #: Constant inputs of the observation kernels (:mod:`rl.obs` fills it on first use).
+        self.obs_cache: tuple[Any, ...] | None = None
+        w = options.reward
+        # The kernels' parameter vectors (layout in rl.kernels_sim's docstring).
+        self._par = np.array(
+            [self.step_km, options.dt_min, options.damping, options.delivery_km,
+             options.dock_km, layout.start_min, layout.horizon_min, w.obstacle,
+             w.redundant_visit, w.delivery_scale, w.battery_loss, w.step_cost, w.proximity_km,
+             w.proximity, w.collision_km, w.collision, w.approach_per_km, w.unreturned,
+             TRUCK_AIRSPACE_KM]
+        )  # fmt: skip
+        damped = int(options.dynamics != "kinematic")
+        self._ipar = np.array([damped, self.battery_steps, self.load_steps, layout.max_steps])
+        self._allowed = np.ascontiguousarray(layout.allowed, dtype=bool)
+        self._rewards = np.ascontiguousarray(layout.rewards, dtype=float)
+        self._world = (customers, truck, self._rewards, self._allowed, self.geo.targets,
+                       self.geo.vertices, self.geo.vt)  # fmt: skip
+        self._events = (np.empty(n, dtype=np.int64), np.empty((n, 2)), np.empty((n, 2)),
+                        np.empty(n, dtype=bool), np.empty(n, dtype=bool),
+                        np.empty(n, dtype=bool))  # fmt: skip
+        ks.finish_loading(self.status, self.load_left, self.carrying, self.battery,
+                          self._allowed, self.served, self.battery_steps)  # fmt: skip
         self.refresh()
-        self.phi = self._potential()
+        self.phi = ks.potential(self.G, self.served, self.carrying, self._allowed)
+
+    @property
+    def _state(self) -> tuple[np.ndarray, ...]:
+        return (self.pos, self.vel, self.battery, self.carrying, self.status, self.load_left,
+                self.served, self.served_by, self.served_min, self.in_contact, self.G, self.W,
+                self.move_ok, self.phi)  # fmt: skip
 
     # -- derived quantities ---------------------------------------------------------------
     @property
@@ -128,35 +152,17 @@ class DroneSim:
 
     def remaining(self) -> np.ndarray:
         """``(N,)`` whether each drone still has an unserved customer it may serve."""
-        return np.asarray((self.layout.allowed & ~self.served[None]).any(axis=1))
+        return np.asarray(ks.remaining(self._allowed, self.served))
 
     def values(self) -> np.ndarray:
         """Reward each customer would pay if delivered now."""
-        clock = self.layout.start_min + self.time_min
-        return self.layout.rewards * max(0.0, 1.0 - clock / self.layout.horizon_min)
+        return np.asarray(ks.values(self._rewards, self.t, self._par))
 
     def refresh(self) -> None:
         """Recompute geodesics from the drones and the obstacle action mask."""
-        cand = self.pos[:, None, :] + self.dirs[None, 1:, :] * self.step_km
-        self.G, self.W, blocked = self.geo.query(self.pos, cand)  # (N, C+1), (N, C+1, 2)
-        self.move_ok = np.concatenate([np.ones((self.n, 1), dtype=bool), ~blocked], axis=1)
-
-    def _potential(self) -> np.ndarray:
-        """Geodesic km from each drone to its current target (nearest customer or truck)."""
-        open_ = self.layout.allowed & ~self.served[None]
-        gc = np.where(open_, self.G[:, : self.c], np.inf).min(axis=1, initial=np.inf)
-        seek = self.carrying & open_.any(axis=1)
-        phi = np.where(seek, gc, self.G[:, self.c])
-        return np.where(np.isfinite(phi), phi, 0.0)
-
-    def _finish_loading(self) -> None:
-        rem = self.remaining()
-        done_loading = (self.status == LOADING) & (self.load_left <= 0)
-        self.carrying |= done_loading
-        self.battery[done_loading] = self.battery_steps
-        self.status[done_loading] = READY
-        parked = (self.status == LOADING) | (self.status == READY)
-        self.status[parked & ~rem] = DONE
+        g = self.geo
+        ks.refresh(self.pos, self.dirs, self.step_km, g.targets, g.vertices, g.vt,
+                   self.obstacles.geom, self.G, self.W, self.move_ok)  # fmt: skip
 
     # -- the step ---------------------------------------------------------------------------
     def step(self, actions: np.ndarray) -> tuple[np.ndarray, bool, bool]:
@@ -171,155 +177,52 @@ class DroneSim:
         -------
         rewards, terminated, truncated
         """
-        w = self.opt.reward
-        lay = self.layout
-        n, c = self.n, self.c
-        a = np.asarray(actions, dtype=int).reshape(n)
-        a = np.clip(a, 0, len(self.dirs) - 1)
-        r = np.zeros(n)
+        a = np.asarray(actions).astype(np.int64, copy=False).reshape(self.n)
         self.t += 1
-        # Handling at the truck.
-        loading = self.status == LOADING
-        self.load_left[loading] -= 1
-        movers = (self.status == READY) | (self.status == FLYING)
-        launch = movers & (self.status == READY) & (a != 0)
-        if launch.sum() > 1:  # one launch pad: the lowest-index drone goes first
-            first = int(np.argmax(launch))
-            launch[:] = False
-            launch[first] = True
-        a = np.where((self.status == READY) & ~launch, 0, a)
-        movers = (self.status == FLYING) | launch
-        # Motion.
-        speed = self.step_km / self.opt.dt_min
-        if self.opt.dynamics == "kinematic":
-            move = self.dirs[a] * self.step_km
-            blocked = movers & ~self.move_ok[np.arange(n), a]
-        else:
-            k = self.opt.damping
-            v = (1.0 - k) * self.vel + k * speed * self.dirs[a]
-            move = v * self.opt.dt_min
-            blocked = movers & self.obstacles.segments_enter(self.pos, self.pos + move)
-            self.vel = np.where(movers[:, None], v, 0.0)
-        move = np.where((movers & ~blocked)[:, None], move, 0.0)
-        old = self.pos.copy()
-        new = old + move
-        if self.opt.dynamics == "kinematic":
-            self.vel = move / self.opt.dt_min
-        else:
-            self.vel[blocked] = 0.0
-        r[blocked] -= w.obstacle
-        self.stats.blocked += int(blocked.sum())
-        self.status[launch] = FLYING
-        for i in np.nonzero(launch)[0]:
-            self.current[i] = Sortie(int(i), -1, self.t - 1, path=[tuple(old[i])])
-        flying = self.status == FLYING
-        # Deliveries: first arrival only; earliest along the move wins a tie.
-        values = self.values()
-        served_before = self.served.copy()
-        delivered = np.zeros(n, dtype=bool)
-        if c:
-            d, tpar = _seg_point_dist(old, new, lay.customers)
-            near = d <= self.opt.delivery_km
-            was_near = np.hypot(*(old[:, None] - lay.customers[None]).transpose(2, 0, 1))
-            entering = near & (was_near > self.opt.delivery_km)
-            redundant = entering & served_before[None] & flying[:, None]
-            r -= w.redundant_visit * redundant.sum(axis=1)
-            self.stats.redundant += int(redundant.sum())
-            can = near & flying[:, None] & self.carrying[:, None] & lay.allowed & ~served_before
-            order = np.argsort(np.where(can, tpar + d, np.inf), axis=None, kind="stable")
-            for flat in order[: int(can.sum())]:
-                i, k = (int(x) for x in divmod(int(flat), c))  # type: ignore[assignment]
-                if delivered[i] or self.served[k]:
-                    continue
-                closest = old[i] + tpar[i, k] * (new[i] - old[i])
-                if self.obstacles.segments_enter(closest, lay.customers[k]):
-                    continue
-                delivered[i] = True
-                self.served[k] = True
-                self.served_by[k] = i
-                self.served_min[k] = self.time_min
-                new[i] = lay.customers[k]
-                r[i] += w.delivery_scale * values[k]
-                self.carrying[i] = False
-                self.stats.delivered += 1
-                cur = self.current[i]
-                if cur is not None:
-                    cur.customer = k
-                    cur.delivered_min = self.time_min
-                    if self.record:
-                        cur.path.append(tuple(closest))
-        # Docking.
-        rem = self.remaining()
-        dt_truck, _ = _seg_point_dist(old, new, lay.truck[None])
-        dock = flying & ~delivered & (~self.carrying | ~rem) & (dt_truck[:, 0] <= self.opt.dock_km)
-        if dock.any():
-            dock &= ~self.obstacles.segments_enter(new, lay.truck[None].repeat(n, axis=0))
-        self.pos = new
+        r, terminated, truncated, launch, lx, ly, counts = ks.step(
+            a, self.t, self._par, self._ipar, self.dirs, self._state, self._world,
+            self.obstacles.geom, self._events,
+        )  # fmt: skip
+        st = self.stats
+        st.blocked += counts[0]
+        st.redundant += counts[1]
+        st.delivered += counts[2]
+        st.collisions += counts[3]
+        st.battery_losses += counts[4]
+        if launch >= 0:
+            self.current[launch] = Sortie(launch, -1, self.t - 1, path=[(lx, ly)])
+        if counts[2] or counts[4] or counts[5] or self.record:
+            self._bookkeeping()
+        return r, terminated, truncated
+
+    def _bookkeeping(self) -> None:
+        """Sortie records of the drones with an event this step (few, so plain Python)."""
+        cust, closest, new, docked, lost, air = self._events
         if self.record:
-            for i in np.nonzero(flying)[0]:
+            for i in np.nonzero(air)[0]:
                 cur = self.current[i]
-                if cur is not None:
-                    cur.path.append(tuple(new[i]))
-        for i in np.nonzero(dock)[0]:
-            self.pos[i] = lay.truck
-            self.vel[i] = 0.0
+                if cur is None:
+                    continue
+                if cust[i] >= 0:
+                    cur.path.append((float(closest[i, 0]), float(closest[i, 1])))
+                cur.path.append((float(new[i, 0]), float(new[i, 1])))
+        for i in np.nonzero(cust >= 0)[0]:
+            cur = self.current[i]
+            if cur is not None:
+                cur.customer = int(cust[i])
+                cur.delivered_min = self.time_min
+        for i in np.nonzero(docked)[0]:
             cur = self.current[i]
             if cur is not None:
                 if self.record:
-                    cur.path.append(tuple(lay.truck))
+                    cur.path.append((float(self.layout.truck[0]), float(self.layout.truck[1])))
                 cur.end_step = self.t
                 cur.returned = True
                 self.stats.sorties.append(cur)
                 self.current[i] = None
-            if not self.carrying[i] and rem[i]:
-                self.status[i] = LOADING
-                self.load_left[i] = self.load_steps
-            else:
-                self.status[i] = DONE
-        flying = self.status == FLYING
-        # Battery.
-        self.battery[flying] -= 1
-        lost = flying & (self.battery <= 0)
-        self.status[lost] = LOST
-        r[lost] -= w.battery_loss
-        self.stats.battery_losses += int(lost.sum())
         for i in np.nonzero(lost)[0]:
             cur = self.current[i]
             if cur is not None:
                 cur.end_step = self.t
                 self.stats.sorties.append(cur)
                 self.current[i] = None
-        flying = self.status == FLYING
-        r[flying] -= w.step_cost
-        # Proximity and collisions between airborne drones away from the truck.
-        air = flying & (np.hypot(*(self.pos - lay.truck).T) > TRUCK_AIRSPACE_KM)
-        if air.sum() > 1:
-            dd = np.hypot(*(self.pos[:, None] - self.pos[None]).transpose(2, 0, 1))
-            pair = air[:, None] & air[None] & ~np.eye(n, dtype=bool)
-            close = pair & (dd < w.proximity_km)
-            r[close.any(axis=1)] -= w.proximity
-            contact = pair & (dd < w.collision_km)
-            new_contact = contact & ~self.in_contact
-            r -= w.collision * new_contact.sum(axis=1)
-            self.stats.collisions += int(np.triu(new_contact).sum())
-            self.in_contact = contact
-        else:
-            self.in_contact[:] = False
-        # Shaping towards the target, measured against the targets before this step's events.
-        self.refresh()
-        served_after = self.served.copy()
-        self.served[:] = served_before
-        carrying_after = self.carrying.copy()
-        self.carrying |= delivered
-        phi_pre = self._potential()
-        self.served[:] = served_after
-        self.carrying[:] = carrying_after
-        r[movers] += w.approach_per_km * (self.phi - phi_pre)[movers]
-        self._finish_loading()
-        self.phi = self._potential()
-        terminated = bool(np.all((self.status == DONE) | (self.status == LOST)))
-        truncated = (not terminated) and self.t >= lay.max_steps
-        if truncated:
-            away = self.status == FLYING
-            r[away] -= w.unreturned
-        return r, terminated, truncated

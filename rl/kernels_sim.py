@@ -1,0 +1,344 @@
+"""The compiled drone-stop step (see :mod:`rl.core` for the rules it implements).
+
+:func:`step` advances every drone of one :class:`rl.core.DroneSim` by one step in a single
+call: handling, launch, motion, deliveries, docking, battery, proximity, the geodesic refresh
+and the shaping reward. It mutates the simulation's state arrays in place and reports the
+per-drone events (launch, delivery, docking, loss) that :class:`rl.core.DroneSim` turns
+into :class:`rl.core.Sortie` records in Python; only drones with an event cost Python time.
+
+Parameter vectors (built once per simulation by :class:`rl.core.DroneSim`):
+
+``par`` (float64)
+    step_km, dt_min, damping, delivery_km, dock_km, start_min, horizon_min, then the reward
+    weights obstacle, redundant_visit, delivery_scale, battery_loss, step_cost, proximity_km,
+    proximity, collision_km, collision, approach_per_km, unreturned, and the truck airspace.
+``ipar`` (int64)
+    damped dynamics (0/1), battery_steps, load_steps, max_steps.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from rl.kernels import enters, geodesics
+
+LOADING, READY, FLYING, DONE, LOST = 0, 1, 2, 3, 4
+(STEP_KM, DT_MIN, DAMPING, DELIVERY_KM, DOCK_KM, START_MIN, HORIZON_MIN, W_OBSTACLE,
+ W_REDUNDANT, W_DELIVERY, W_BATTERY, W_STEP, PROX_KM, W_PROX, COLL_KM, W_COLL, W_APPROACH,
+ W_UNRETURNED, AIRSPACE_KM) = range(19)  # fmt: skip
+DAMPED, BATTERY_STEPS, LOAD_STEPS, MAX_STEPS = range(4)
+
+
+@njit(cache=True)
+def remaining(allowed: np.ndarray, served: np.ndarray) -> np.ndarray:
+    """``(N,)`` whether each drone still has an unserved customer it may serve."""
+    out = np.zeros(allowed.shape[0], dtype=np.bool_)
+    for i in range(allowed.shape[0]):
+        for k in range(allowed.shape[1]):
+            if allowed[i, k] and not served[k]:
+                out[i] = True
+                break
+    return out
+
+
+@njit(cache=True)
+def values(rewards: np.ndarray, t: int, par: np.ndarray) -> np.ndarray:
+    """Reward each customer would pay if delivered at step ``t`` (linear decay)."""
+    clock = par[START_MIN] + t * par[DT_MIN]
+    return rewards * max(0.0, 1.0 - clock / par[HORIZON_MIN])
+
+
+@njit(cache=True)
+def potential(
+    g: np.ndarray, served: np.ndarray, carrying: np.ndarray, allowed: np.ndarray
+) -> np.ndarray:
+    """Geodesic km to each drone's target: nearest open customer while carrying, else truck."""
+    n, c = allowed.shape
+    phi = np.empty(n)
+    for i in range(n):
+        gc, open_ = np.inf, False
+        for k in range(c):
+            if allowed[i, k] and not served[k]:
+                open_ = True
+                gc = min(gc, g[i, k])
+        x = gc if carrying[i] and open_ else g[i, c]
+        phi[i] = x if math.isfinite(x) else 0.0
+    return phi
+
+
+@njit(cache=True)
+def finish_loading(
+    status: np.ndarray,
+    load_left: np.ndarray,
+    carrying: np.ndarray,
+    battery: np.ndarray,
+    allowed: np.ndarray,
+    served: np.ndarray,
+    battery_steps: int,
+) -> None:
+    """Loaded drones become READY with a full battery; parked drones with nothing left, DONE."""
+    rem = remaining(allowed, served)
+    for i in range(status.shape[0]):
+        if status[i] == LOADING and load_left[i] <= 0:
+            carrying[i] = True
+            battery[i] = battery_steps
+            status[i] = READY
+        if (status[i] == LOADING or status[i] == READY) and not rem[i]:
+            status[i] = DONE
+
+
+@njit(cache=True)
+def refresh(
+    pos: np.ndarray,
+    dirs: np.ndarray,
+    step_km: float,
+    targets: np.ndarray,
+    gverts: np.ndarray,
+    vt: np.ndarray,
+    geom: tuple,  # type: ignore[type-arg]
+    g: np.ndarray,
+    w: np.ndarray,
+    move_ok: np.ndarray,
+) -> None:
+    """Geodesics from the drones (``g``, ``w``) and which moves stay clear (``move_ok``)."""
+    n, na = pos.shape[0], dirs.shape[0]
+    cand = np.empty((n, na - 1, 2))
+    for i in range(n):
+        for j in range(1, na):
+            cand[i, j - 1, 0] = pos[i, 0] + dirs[j, 0] * step_km
+            cand[i, j - 1, 1] = pos[i, 1] + dirs[j, 1] * step_km
+    blocked = np.empty((n, na - 1), dtype=np.bool_)
+    geodesics(pos, cand, targets, gverts, vt, geom, g, w, blocked)
+    for i in range(n):
+        move_ok[i, 0] = True
+        for j in range(1, na):
+            move_ok[i, j] = not blocked[i, j - 1]
+
+
+@njit(cache=True)
+def seg_point(ax: float, ay: float, bx: float, by: float, px: float, py: float) -> tuple:  # type: ignore[type-arg]
+    """Distance from ``p`` to the segment ``a -> b`` and the parameter of the closest point."""
+    abx, aby = bx - ax, by - ay
+    den = abx * abx + aby * aby
+    t = 0.0
+    if den > 0:
+        t = min(max(((px - ax) * abx + (py - ay) * aby) / den, 0.0), 1.0)
+    return math.hypot(ax + t * abx - px, ay + t * aby - py), t
+
+
+@njit(cache=True)
+def step(
+    actions: np.ndarray,
+    t: int,
+    par: np.ndarray,
+    ipar: np.ndarray,
+    dirs: np.ndarray,
+    state: tuple,  # type: ignore[type-arg]
+    world: tuple,  # type: ignore[type-arg]
+    geom: tuple,  # type: ignore[type-arg]
+    events: tuple,  # type: ignore[type-arg]
+) -> tuple:  # type: ignore[type-arg]
+    """One step of every drone (``t`` is the step being completed, already incremented).
+
+    ``state`` = (pos, vel, battery, carrying, status, load_left, served, served_by,
+    served_min, in_contact, g, w, move_ok, phi), mutated in place; ``world`` = (customers,
+    truck, rewards, allowed, targets, gverts, vt). ``events`` = (customer, closest, new,
+    docked, lost, airborne) are overwritten: the customer each drone delivered (-1 for none)
+    and where along its move, where the move ended (before docking snaps to the truck),
+    whether it docked or was lost, and whether it was airborne during the move (paths).
+
+    Returns
+    -------
+    tuple
+        ``(rewards, terminated, truncated, launched drone or -1, its launch x, y, counts)``
+        with ``counts = (blocked, redundant, delivered, collisions, battery_losses, docked)``.
+    """
+    pos, vel, battery, carrying, status, load_left, served, served_by = state[:8]
+    served_min, in_contact, g, w, move_ok, phi = state[8:]
+    customers, truck, rewards, allowed, targets, gverts, vt = world
+    ev_cust, ev_closest, ev_new, ev_dock, ev_lost, ev_air = events
+    n, c, na = pos.shape[0], customers.shape[0], dirs.shape[0]
+    step_km, dt = par[STEP_KM], par[DT_MIN]
+    time_min = t * dt
+    r = np.zeros(n)
+    a = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        a[i] = min(max(actions[i], 0), na - 1)
+        if status[i] == LOADING:
+            load_left[i] -= 1
+    # One launch pad: the lowest-index READY drone that moves goes; the others hover.
+    launch = -1
+    for i in range(n):
+        if status[i] == READY and a[i] != 0:
+            if launch < 0:
+                launch = i
+            else:
+                a[i] = 0
+    movers = np.zeros(n, dtype=np.bool_)
+    for i in range(n):
+        movers[i] = status[i] == FLYING or i == launch
+    # Motion (a blocked move keeps the drone where it is).
+    speed = step_km / dt
+    old = pos.copy()
+    new = np.empty((n, 2))
+    blocked = np.zeros(n, dtype=np.bool_)
+    n_blocked = 0
+    k_damp = par[DAMPING]
+    for i in range(n):
+        if ipar[DAMPED]:
+            vx = (1.0 - k_damp) * vel[i, 0] + k_damp * speed * dirs[a[i], 0]
+            vy = (1.0 - k_damp) * vel[i, 1] + k_damp * speed * dirs[a[i], 1]
+            mx, my = vx * dt, vy * dt
+            blocked[i] = movers[i] and enters(
+                old[i, 0], old[i, 1], old[i, 0] + mx, old[i, 1] + my, geom
+            )
+            vel[i, 0], vel[i, 1] = (vx, vy) if movers[i] else (0.0, 0.0)
+            if blocked[i]:
+                vel[i, 0], vel[i, 1] = 0.0, 0.0
+        else:
+            mx, my = dirs[a[i], 0] * step_km, dirs[a[i], 1] * step_km
+            blocked[i] = movers[i] and not move_ok[i, a[i]]
+        if not (movers[i] and not blocked[i]):
+            mx, my = 0.0, 0.0
+        new[i, 0], new[i, 1] = old[i, 0] + mx, old[i, 1] + my
+        if not ipar[DAMPED]:
+            vel[i, 0], vel[i, 1] = mx / dt, my / dt
+        if blocked[i]:
+            r[i] -= par[W_OBSTACLE]
+            n_blocked += 1
+    if launch >= 0:
+        status[launch] = FLYING
+    flying = status == FLYING
+    vals = values(rewards, t, par)
+    served_before = served.copy()
+    delivered = np.zeros(n, dtype=np.bool_)
+    ev_cust[:] = -1
+    n_redundant, n_delivered = 0, 0
+    if c:
+        dkm = par[DELIVERY_KM]
+        tpar = np.empty((n, c))
+        keys = np.empty(n * c)
+        cand = np.empty(n * c, dtype=np.int64)
+        n_cand = 0
+        for i in range(n):
+            red = 0
+            for k in range(c):
+                cx, cy = customers[k, 0], customers[k, 1]
+                d, tpar[i, k] = seg_point(old[i, 0], old[i, 1], new[i, 0], new[i, 1], cx, cy)
+                if not d <= dkm:
+                    continue
+                if (
+                    served_before[k]
+                    and flying[i]
+                    and math.hypot(old[i, 0] - cx, old[i, 1] - cy) > dkm
+                ):
+                    red += 1
+                if flying[i] and carrying[i] and allowed[i, k] and not served_before[k]:
+                    keys[n_cand], cand[n_cand] = tpar[i, k] + d, i * c + k
+                    n_cand += 1
+            r[i] -= par[W_REDUNDANT] * red
+            n_redundant += red
+        # First arrival wins: earliest along the move, ties by (drone, customer) order.
+        for x in range(1, n_cand):
+            kx, cx_ = keys[x], cand[x]
+            y = x - 1
+            while y >= 0 and keys[y] > kx:
+                keys[y + 1], cand[y + 1] = keys[y], cand[y]
+                y -= 1
+            keys[y + 1], cand[y + 1] = kx, cx_
+        for x in range(n_cand):
+            i, k = cand[x] // c, cand[x] % c
+            if delivered[i] or served[k]:
+                continue
+            px = old[i, 0] + tpar[i, k] * (new[i, 0] - old[i, 0])
+            py = old[i, 1] + tpar[i, k] * (new[i, 1] - old[i, 1])
+            if enters(px, py, customers[k, 0], customers[k, 1], geom):
+                continue
+            delivered[i], served[k], served_by[k], served_min[k] = True, True, i, time_min
+            new[i, 0], new[i, 1] = customers[k, 0], customers[k, 1]
+            r[i] += par[W_DELIVERY] * vals[k]
+            carrying[i] = False
+            n_delivered += 1
+            ev_cust[i], ev_closest[i, 0], ev_closest[i, 1] = k, px, py
+    # Docking: an empty drone (or one with nothing left) passing the truck lands.
+    rem = remaining(allowed, served)
+    tx, ty = truck[0], truck[1]
+    for i in range(n):
+        dock = flying[i] and not delivered[i] and (not carrying[i] or not rem[i])
+        if dock:
+            dock = seg_point(old[i, 0], old[i, 1], new[i, 0], new[i, 1], tx, ty)[0] <= par[DOCK_KM]
+        if dock:
+            dock = not enters(new[i, 0], new[i, 1], tx, ty, geom)
+        ev_dock[i], ev_air[i] = dock, flying[i]
+        ev_new[i, 0], ev_new[i, 1] = new[i, 0], new[i, 1]
+        pos[i, 0], pos[i, 1] = new[i, 0], new[i, 1]
+        if dock:
+            pos[i, 0], pos[i, 1] = tx, ty
+            vel[i, 0], vel[i, 1] = 0.0, 0.0
+            if not carrying[i] and rem[i]:
+                status[i] = LOADING
+                load_left[i] = ipar[LOAD_STEPS]
+            else:
+                status[i] = DONE
+    # Battery, then the flight cost.
+    n_lost, n_docked = 0, 0
+    for i in range(n):
+        n_docked += ev_dock[i]
+        ev_lost[i] = False
+        if status[i] == FLYING:
+            battery[i] -= 1
+            if battery[i] <= 0:
+                status[i] = LOST
+                r[i] -= par[W_BATTERY]
+                ev_lost[i] = True
+                n_lost += 1
+        if status[i] == FLYING:
+            r[i] -= par[W_STEP]
+    # Proximity and collisions between airborne drones away from the truck.
+    air = np.zeros(n, dtype=np.bool_)
+    for i in range(n):
+        air[i] = (
+            status[i] == FLYING and math.hypot(pos[i, 0] - tx, pos[i, 1] - ty) > par[AIRSPACE_KM]
+        )
+    n_coll = 0
+    if air.sum() > 1:
+        for i in range(n):
+            close, new_contact = False, 0
+            for j in range(n):
+                contact = False
+                if air[i] and air[j] and i != j:
+                    dd = math.hypot(pos[i, 0] - pos[j, 0], pos[i, 1] - pos[j, 1])
+                    close |= dd < par[PROX_KM]
+                    contact = dd < par[COLL_KM]
+                    if contact and not in_contact[i, j]:
+                        new_contact += 1
+                        if j > i:
+                            n_coll += 1
+                in_contact[i, j] = contact
+            if close:
+                r[i] -= par[W_PROX]
+            r[i] -= par[W_COLL] * new_contact
+    else:
+        in_contact[:] = False
+    # Shaping towards the target, measured against the targets before this step's events.
+    refresh(pos, dirs, step_km, targets, gverts, vt, geom, g, w, move_ok)
+    phi_pre = potential(g, served_before, carrying | delivered, allowed)
+    for i in range(n):
+        if movers[i]:
+            r[i] += par[W_APPROACH] * (phi[i] - phi_pre[i])
+    finish_loading(status, load_left, carrying, battery, allowed, served, ipar[BATTERY_STEPS])
+    phi[:] = potential(g, served, carrying, allowed)
+    terminated = True
+    for i in range(n):
+        terminated &= status[i] == DONE or status[i] == LOST
+    truncated = (not terminated) and t >= ipar[MAX_STEPS]
+    if truncated:
+        for i in range(n):
+            if status[i] == FLYING:
+                r[i] -= par[W_UNRETURNED]
+    lx, ly = (old[launch, 0], old[launch, 1]) if launch >= 0 else (0.0, 0.0)
+    counts = (n_blocked, n_redundant, n_delivered, n_coll, n_lost, n_docked)
+    return r, terminated, truncated, launch, lx, ly, counts
