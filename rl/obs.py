@@ -22,10 +22,13 @@ and customer relative to the truck, padded to ``max_drones`` / ``max_customers``
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
+from rl import kernels_obs
 from rl.config import EnvOptions
-from rl.core import DIRECTIONS, FLYING, LOADING, LOST, READY, DroneSim
+from rl.core import DIRECTIONS, FLYING, READY, DroneSim
 
 SELF, TRUCK, PER_CUSTOMER, PER_DRONE = 9, 4, 9, 6
 DRONE_STATE, CUSTOMER_STATE, GLOBAL_EXTRA = 7, 4, 2
@@ -50,10 +53,28 @@ def global_size(opt: EnvOptions) -> int:
     return DRONE_STATE * opt.max_drones + CUSTOMER_STATE * opt.max_customers + GLOBAL_EXTRA
 
 
-def _squash(d: np.ndarray, scale: float = 1.0) -> np.ndarray:
-    fin = np.isfinite(d)
-    df = np.where(fin, d, 0.0)
-    return np.where(fin, df / (df + scale), 1.0)
+def _prepared(sim: DroneSim) -> tuple[Any, ...]:
+    """The kernels' constant inputs for ``sim`` (built on first use, kept on the sim)."""
+    if sim.obs_cache is None:
+        opt, lay = sim.opt, sim.layout
+        par = np.array(
+            [sim.step_km, opt.dt_min, lay.start_min, lay.horizon_min, lay.drone.max_flight_min,
+             opt.ray_km, GLOBAL_SCALE_KM]
+        )  # fmt: skip
+        ipar = np.array(
+            [sim.battery_steps, sim.load_steps, lay.max_steps, opt.k_customers, opt.m_drones,
+             opt.n_rays, opt.max_drones, opt.max_customers]
+        )  # fmt: skip
+        back = np.ascontiguousarray(sim.geo.tt[: sim.c, sim.c])
+        world = (sim.geo.targets[: sim.c], sim._rewards, sim._allowed, back)
+        ray_dirs = np.ascontiguousarray(DIRECTIONS[1 : 1 + opt.n_rays], dtype=float)
+        sim.obs_cache = (par, ipar, world, ray_dirs)
+    return sim.obs_cache
+
+
+def _state(sim: DroneSim) -> tuple[np.ndarray, ...]:
+    return (sim.pos, sim.vel, sim.battery, sim.carrying, sim.status, sim.load_left, sim.served,
+            sim.G, sim.W, sim.move_ok)  # fmt: skip
 
 
 def action_mask(sim: DroneSim) -> np.ndarray:
@@ -64,121 +85,22 @@ def action_mask(sim: DroneSim) -> np.ndarray:
     return mask
 
 
-def local_obs(sim: DroneSim) -> np.ndarray:
-    """``(N, local_size)`` float32 local observations."""
-    opt, lay = sim.opt, sim.layout
-    n, c, k, m = sim.n, sim.c, opt.k_customers, opt.m_drones
-    spec = lay.drone
-    speed = sim.step_km / opt.dt_min  # km per minute
-    bat_min = sim.battery * opt.dt_min
-    active = (sim.status != LOST) & sim.remaining() | (sim.status == FLYING)
-    parked = (sim.status != FLYING) & (sim.status != LOST)
-    open_ = lay.allowed & ~sim.served[None]
-    n_allowed = np.maximum(lay.allowed.sum(axis=1), 1)
-    g_truck = sim.G[:, c]
-    out = [
-        active[:, None],
-        (sim.battery / sim.battery_steps)[:, None],
-        sim.carrying[:, None],
-        parked[:, None],
-        np.where(sim.status == LOADING, sim.load_left / max(sim.load_steps, 1), 0.0)[:, None],
-        np.full((n, 1), sim.t / lay.max_steps),
-        sim.vel / speed,
-        (open_.sum(axis=1) / n_allowed)[:, None],
-        sim.W[:, c],
-        _squash(g_truck)[:, None],
-        np.clip((bat_min - g_truck / speed) / spec.max_flight_min, -1, 1)[:, None],
-    ]
-    # K nearest open customers.
-    cust = np.zeros((n, k, PER_CUSTOMER))
-    if c:
-        gc = np.where(open_, sim.G[:, :c], np.inf)
-        kk = min(k, c)
-        idx = np.argsort(gc, axis=1, kind="stable")[:, :kk]
-        g_sel = np.take_along_axis(gc, idx, axis=1)
-        present = np.isfinite(g_sel)
-        way = np.take_along_axis(sim.W[:, :c], idx[..., None], axis=1)
-        rel = lay.customers[idx] - sim.pos[:, None]
-        rel = rel / np.maximum(np.hypot(rel[..., 0], rel[..., 1]), 1e-9)[..., None]
-        back = sim.geo.tt[idx, c]
-        margin = (bat_min[:, None] - (g_sel + back) / speed) / spec.max_flight_min
-        value = sim.values()[idx] / 10.0
-        seekers = sim.carrying & ((sim.status == READY) | (sim.status == FLYING))
-        g_all = sim.G[:, :c][:, idx]  # (j, i, kk): drone j's distance to i's k-th customer
-        closer = (g_all < g_sel[None]) & seekers[:, None, None] & ~np.eye(n, dtype=bool)[..., None]
-        frac = closer.sum(axis=0) / max(n - 1, 1)
-        feats = np.stack(
-            [
-                np.ones_like(g_sel),
-                way[..., 0],
-                way[..., 1],
-                rel[..., 0],
-                rel[..., 1],
-                _squash(g_sel),
-                np.clip(margin, -1, 1),
-                value,
-                frac,
-            ],
-            axis=-1,
-        )
-        cust[:, :kk] = np.where(present[..., None], feats, 0.0)
-    out.append(cust.reshape(n, -1))
-    # M nearest airborne drones.
-    drones = np.zeros((n, m, PER_DRONE))
-    air = sim.status == FLYING
-    if n > 1 and m > 0:
-        off = sim.pos[None] - sim.pos[:, None]  # (i, j, 2) offset of j from i
-        dd = np.hypot(off[..., 0], off[..., 1])
-        dd = np.where(air[None] & ~np.eye(n, dtype=bool), dd, np.inf)
-        mm = min(m, n - 1)
-        jdx = np.argsort(dd, axis=1, kind="stable")[:, :mm]
-        d_sel = np.take_along_axis(dd, jdx, axis=1)
-        present = np.isfinite(d_sel)
-        o_sel = np.take_along_axis(off, jdx[..., None], axis=1)
-        rv = (sim.vel[jdx] - sim.vel[:, None]) / speed
-        feats = np.concatenate(
-            [
-                np.ones((n, mm, 1)),
-                np.clip(o_sel / 0.5, -1, 1),
-                _squash(d_sel, 0.2)[..., None],
-                rv,
-            ],
-            axis=-1,
-        )
-        drones[:, :mm] = np.where(present[..., None], feats, 0.0)
-    out.append(drones.reshape(n, -1))
-    ray_dirs = DIRECTIONS[1 : 1 + opt.n_rays]
-    out.append(sim.obstacles.rays(sim.pos, ray_dirs, opt.ray_km) / opt.ray_km)
-    out.append(action_mask(sim))
-    return np.concatenate([np.asarray(x, dtype=np.float32) for x in out], axis=1)
-
-
-def global_state(sim: DroneSim) -> np.ndarray:
-    """``(global_size,)`` float32 padded global state (drones, customers, time)."""
-    opt, lay = sim.opt, sim.layout
-    nd = min(sim.n, opt.max_drones)
-    drones = np.zeros((opt.max_drones, DRONE_STATE), dtype=np.float32)
-    rel = (sim.pos[:nd] - lay.truck) / GLOBAL_SCALE_KM
-    st = sim.status[:nd]
-    drones[:nd] = np.column_stack(
-        [
-            st != LOST,
-            rel,
-            sim.battery[:nd] / sim.battery_steps,
-            sim.carrying[:nd],
-            (st != FLYING) & (st != LOST),
-            np.where(st == LOADING, sim.load_left[:nd] / max(sim.load_steps, 1), 0.0),
-        ]
+def local_obs(sim: DroneSim, out: np.ndarray | None = None) -> np.ndarray:
+    """``(N, local_size)`` float32 local observations (written into ``out`` when given)."""
+    if out is None:
+        out = np.empty((sim.n, local_size(sim.opt)), dtype=np.float32)
+    par, ipar, world, ray_dirs = _prepared(sim)
+    obs = sim.obstacles
+    kernels_obs.local_obs(
+        out, sim.t, par, ipar, _state(sim), world, ray_dirs, obs.edge_start, obs.edge_vec
     )
-    custs = np.zeros((opt.max_customers, CUSTOMER_STATE), dtype=np.float32)
-    open_idx = np.nonzero(~sim.served)[0][: opt.max_customers]
-    if len(open_idx):
-        custs[: len(open_idx)] = np.column_stack(
-            [
-                np.ones(len(open_idx)),
-                (lay.customers[open_idx] - lay.truck) / GLOBAL_SCALE_KM,
-                sim.values()[open_idx] / 10.0,
-            ]
-        )
-    extra = np.array([sim.t / lay.max_steps, (~sim.served).mean() if sim.c else 0.0])
-    return np.concatenate([drones.ravel(), custs.ravel(), extra]).astype(np.float32)
+    return out
+
+
+def global_state(sim: DroneSim, out: np.ndarray | None = None) -> np.ndarray:
+    """``(global_size,)`` float32 padded global state (drones, customers, time)."""
+    if out is None:
+        out = np.empty(global_size(sim.opt), dtype=np.float32)
+    par, ipar, world, _ = _prepared(sim)
+    kernels_obs.global_state(out, sim.t, par, ipar, _state(sim), world, sim.geo.targets[sim.c])
+    return out

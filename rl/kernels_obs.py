@@ -1,0 +1,207 @@
+"""Compiled observations (the feature layout is documented in :mod:`rl.obs`).
+
+:func:`local_obs` writes every drone's local observation into a float32 buffer in one call,
+:func:`global_state` the padded global state. Features are computed in float64 and rounded
+to float32 on store, the same arithmetic as the numpy formulation they replaced.
+
+Parameter vectors (built once per simulation by :func:`rl.obs.obs_params`):
+
+``par`` (float64)
+    step_km, dt_min, start_min, horizon_min, max_flight_min, ray_km, global scale (km).
+``ipar`` (int64)
+    battery_steps, load_steps, max_steps, k_customers, m_drones, n_rays, max_drones,
+    max_customers.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from rl.kernels import ray_hits
+from rl.kernels_sim import FLYING, LOADING, LOST, READY, remaining
+
+STEP_KM, DT_MIN, START_MIN, HORIZON_MIN, MAX_FLIGHT, RAY_KM, SCALE_KM = range(7)
+BATTERY_STEPS, LOAD_STEPS, MAX_STEPS, K_CUST, M_DRONES, N_RAYS, MAX_DRONES, MAX_CUST = range(8)
+
+
+@njit(cache=True)
+def _squash(d: float, scale: float) -> float:
+    return d / (d + scale) if math.isfinite(d) else 1.0
+
+
+@njit(cache=True)
+def _clip1(x: float) -> float:
+    return min(max(x, -1.0), 1.0)
+
+
+@njit(cache=True)
+def _nearest(d: np.ndarray, out: np.ndarray) -> int:
+    """Indices of the ``len(out)`` smallest ``d`` (ties by index, like a stable argsort)."""
+    m = min(len(out), len(d))
+    for s in range(m):
+        best = -1
+        for j in range(len(d)):
+            taken = False
+            for q in range(s):
+                taken |= out[q] == j
+            if not taken and (best < 0 or d[j] < d[best]):
+                best = j
+        out[s] = best
+    return m
+
+
+@njit(cache=True)
+def local_obs(
+    out: np.ndarray,
+    t: int,
+    par: np.ndarray,
+    ipar: np.ndarray,
+    state: tuple,  # type: ignore[type-arg]
+    world: tuple,  # type: ignore[type-arg]
+    ray_dirs: np.ndarray,
+    edge_start: np.ndarray,
+    edge_vec: np.ndarray,
+) -> None:
+    """Fill ``out (n, local_size)`` with every drone's local observation.
+
+    ``state`` = (pos, vel, battery, carrying, status, load_left, served, g, w, move_ok) and
+    ``world`` = (customers, rewards, allowed, back), ``back[k]`` being the geodesic km from
+    customer ``k`` back to the truck.
+    """
+    pos, vel, battery, carrying, status, load_left, served, g, w, move_ok = state
+    customers, rewards, allowed, back = world
+    n, c = pos.shape[0], customers.shape[0]
+    kc, md, nr = ipar[K_CUST], ipar[M_DRONES], ipar[N_RAYS]
+    dt, mf, ray_km = par[DT_MIN], par[MAX_FLIGHT], par[RAY_KM]
+    speed = par[STEP_KM] / dt
+    clock = par[START_MIN] + t * dt
+    vals = rewards * max(0.0, 1.0 - clock / par[HORIZON_MIN])
+    rem = remaining(allowed, served)
+    seekers = np.zeros(n, dtype=np.bool_)
+    for j in range(n):
+        seekers[j] = carrying[j] and (status[j] == READY or status[j] == FLYING)
+    out[:] = 0.0
+    gc = np.empty(c)
+    dd = np.empty(n)
+    idx = np.empty(kc, dtype=np.int64)
+    jdx = np.empty(md, dtype=np.int64)
+    o_mask = out.shape[1] - move_ok.shape[1]
+    o_rays = o_mask - nr
+    o_drones = 13 + 9 * kc
+    for i in range(n):
+        st = status[i]
+        o = out[i]
+        n_open, n_allowed = 0, 0
+        for k in range(c):
+            n_allowed += allowed[i, k]
+            op = allowed[i, k] and not served[k]
+            n_open += op
+            gc[k] = g[i, k] if op else np.inf
+        bat_min = battery[i] * dt
+        # Self and truck.
+        o[0] = (st != LOST and rem[i]) or st == FLYING
+        o[1] = battery[i] / ipar[BATTERY_STEPS]
+        o[2] = carrying[i]
+        o[3] = st != FLYING and st != LOST
+        o[4] = load_left[i] / max(ipar[LOAD_STEPS], 1) if st == LOADING else 0.0
+        o[5] = t / ipar[MAX_STEPS]
+        o[6], o[7] = vel[i, 0] / speed, vel[i, 1] / speed
+        o[8] = n_open / max(n_allowed, 1)
+        o[9], o[10] = w[i, c, 0], w[i, c, 1]
+        o[11] = _squash(g[i, c], 1.0)
+        o[12] = _clip1((bat_min - g[i, c] / speed) / mf)
+        # K nearest open customers by geodesic distance.
+        for s in range(_nearest(gc, idx)):
+            k = idx[s]
+            gk = gc[k]
+            if not math.isfinite(gk):
+                continue
+            rx, ry = customers[k, 0] - pos[i, 0], customers[k, 1] - pos[i, 1]
+            rn = max(math.hypot(rx, ry), 1e-9)
+            closer = 0
+            for j in range(n):
+                closer += j != i and seekers[j] and g[j, k] < gk
+            b = 13 + 9 * s
+            o[b], o[b + 1], o[b + 2], o[b + 3], o[b + 4] = (
+                1.0,
+                w[i, k, 0],
+                w[i, k, 1],
+                rx / rn,
+                ry / rn,
+            )
+            o[b + 5] = _squash(gk, 1.0)
+            o[b + 6] = _clip1((bat_min - (gk + back[k]) / speed) / mf)
+            o[b + 7] = vals[k] / 10.0
+            o[b + 8] = closer / max(n - 1, 1)
+        # M nearest other airborne drones.
+        if n > 1 and md > 0:
+            for j in range(n):
+                ox, oy = pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1]
+                dd[j] = math.hypot(ox, oy) if status[j] == FLYING and j != i else np.inf
+            for s in range(min(_nearest(dd, jdx), n - 1)):
+                j = jdx[s]
+                if not math.isfinite(dd[j]):
+                    continue
+                b = o_drones + 6 * s
+                o[b] = 1.0
+                o[b + 1] = _clip1((pos[j, 0] - pos[i, 0]) / 0.5)
+                o[b + 2] = _clip1((pos[j, 1] - pos[i, 1]) / 0.5)
+                o[b + 3] = _squash(dd[j], 0.2)
+                o[b + 4] = (vel[j, 0] - vel[i, 0]) / speed
+                o[b + 5] = (vel[j, 1] - vel[i, 1]) / speed
+        # Obstacle range sensors and the action mask.
+        for q in range(nr):
+            hit = ray_hits(
+                pos[i, 0], pos[i, 1], ray_dirs[q, 0], ray_dirs[q, 1], edge_start, edge_vec
+            )
+            o[o_rays + q] = min(ray_km, hit) / ray_km
+        moving = (st == READY) | (st == FLYING)
+        for a in range(move_ok.shape[1]):
+            o[o_mask + a] = move_ok[i, a] and (a == 0 or moving)
+
+
+@njit(cache=True)
+def global_state(
+    out: np.ndarray,
+    t: int,
+    par: np.ndarray,
+    ipar: np.ndarray,
+    state: tuple,  # type: ignore[type-arg]
+    world: tuple,  # type: ignore[type-arg]
+    truck: np.ndarray,
+) -> None:
+    """Fill ``out (global_size,)``: drones, open customers (padded) and the time."""
+    pos, _, battery, carrying, status, load_left, served = state[:7]
+    customers, rewards = world[:2]
+    n, c = pos.shape[0], customers.shape[0]
+    scale = par[SCALE_KM]
+    out[:] = 0.0
+    for i in range(min(n, ipar[MAX_DRONES])):
+        st = status[i]
+        b = 7 * i
+        out[b] = st != LOST
+        out[b + 1], out[b + 2] = (pos[i, 0] - truck[0]) / scale, (pos[i, 1] - truck[1]) / scale
+        out[b + 3] = battery[i] / ipar[BATTERY_STEPS]
+        out[b + 4] = carrying[i]
+        out[b + 5] = st != FLYING and st != LOST
+        out[b + 6] = load_left[i] / max(ipar[LOAD_STEPS], 1) if st == LOADING else 0.0
+    clock = par[START_MIN] + t * par[DT_MIN]
+    decay = max(0.0, 1.0 - clock / par[HORIZON_MIN])
+    base, slot, n_open = 7 * ipar[MAX_DRONES], 0, 0
+    for k in range(c):
+        if served[k]:
+            continue
+        n_open += 1
+        if slot < ipar[MAX_CUST]:
+            b = base + 4 * slot
+            out[b] = 1.0
+            out[b + 1] = (customers[k, 0] - truck[0]) / scale
+            out[b + 2] = (customers[k, 1] - truck[1]) / scale
+            out[b + 3] = rewards[k] * decay / 10.0
+            slot += 1
+    e = base + 4 * ipar[MAX_CUST]
+    out[e] = t / ipar[MAX_STEPS]
+    out[e + 1] = n_open / c if c else 0.0
