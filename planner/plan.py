@@ -18,7 +18,13 @@ import numpy as np
 
 from planner.assignment import assign_customers
 from planner.instance import Instance
-from planner.scheduling import Queues, lpt_schedule, schedule_times
+from planner.scheduling import (
+    Queues,
+    StopSchedule,
+    lpt_schedule,
+    pareto_schedules,
+    schedule_times,
+)
 from planner.solution import Route, Solution, Sortie
 
 Routes = Sequence[Sequence[int]]
@@ -60,6 +66,9 @@ class PlanData:
     stops: tuple[StopJobs, ...]
     drones: np.ndarray
     _schedules: dict[tuple[int, int], tuple[Queues, float, np.ndarray]] = field(
+        default_factory=dict, repr=False, compare=False
+    )
+    _pareto: dict[tuple[int, int], list[StopSchedule]] = field(
         default_factory=dict, repr=False, compare=False
     )
 
@@ -119,6 +128,21 @@ class PlanData:
             duration, offsets = schedule_times(stop.flight_min.tolist(), h, queues)
             hit = (queues, duration, offsets)
             self._schedules[key] = hit
+        return hit
+
+    def pareto_schedules(self, truck: int, p: int) -> list[StopSchedule]:
+        """The (duration, weighted offsets) Pareto schedules of stop ``p`` on ``truck``.
+
+        Exact for stops small enough to enumerate, else LPT and load-shifted variants
+        (:func:`planner.scheduling.pareto_schedules`); cached per drone count.
+        """
+        key = (int(self.drones[truck]), p)
+        hit = self._pareto.get(key)
+        if hit is None:
+            stop = self.stops[p]
+            h = self.instance.drone.handling_min
+            hit = pareto_schedules(stop.flight_min, h, key[0], self.job_weights(p))
+            self._pareto[key] = hit
         return hit
 
     def route_time(self, truck: int, route: Sequence[int]) -> float:

@@ -8,6 +8,9 @@
    sometimes a double bridge), search again from the touched stops, keep the best
    balanced plan, and accept the new plan when it is balanced and within a shrinking
    threshold of the current one.
+4. Give each stop of the best plan the schedule that suits its place in its route
+   (:func:`planner.routing.schedules.polish_schedules`; the search itself prices the
+   default schedules).
 
 The one-truck special case with a pure makespan objective (no reward, no delivery
 weight, e.g. a TSPLIB import) is a shortest Hamiltonian path: it is solved by
@@ -29,6 +32,7 @@ import numpy as np
 from planner.instance import Instance
 from planner.plan import PlanData, build_solution
 from planner.result import SolveResult, make_result
+from planner.routing.schedules import Schedules, polish_schedules
 from planner.routing.search import FEASIBLE_EPS, local_search, neighbour_lists, perturb
 from planner.routing.state import RouteState
 from planner.solvers.greedy import solve_greedy
@@ -135,7 +139,8 @@ def solve_heuristic(
 
     ``params``: ``max_iterations`` (ILS rounds; makes the run deterministic),
     ``neighbours`` (granularity, default 12), ``tsp`` (False: use the ILS even on the
-    one-truck path case instead of OR-Tools).
+    one-truck path case instead of OR-Tools), ``schedules`` (False: keep the default
+    stop schedules instead of choosing them for each stop's place in its route).
     """
     started = time.perf_counter()
     params = dict(params or {})
@@ -162,7 +167,11 @@ def solve_heuristic(
     )
     if not balanced and greedy.evaluation.feasible:
         best, score = routes, greedy.evaluation.score
-    solution = build_solution(data, best, method="heuristic")
+    default_score = score
+    schedules: Schedules = {}
+    if params.get("schedules", True):
+        score, schedules = polish_schedules(data, best, deadline=started + time_limit)
+    solution = build_solution(data, best, method="heuristic", schedules=schedules)
     return make_result(
         instance,
         solution,
@@ -172,7 +181,12 @@ def solve_heuristic(
         claimed_score=score,
         iterations=stats.rounds,
         history=tuple(stats.history),
-        info={"moves_priced": stats.priced, "greedy_score": greedy.evaluation.score},
+        info={
+            "moves_priced": stats.priced,
+            "greedy_score": greedy.evaluation.score,
+            "default_schedule_score": default_score,
+            "polished_stops": len(schedules),
+        },
     )
 
 

@@ -15,7 +15,10 @@ The search alternates two phases until the time limit:
    sends the search back to phase 1 from it.
 
 So MCTS spends its time like the heuristic while that still improves, and on tree
-search once it has stagnated. The result is never worse than the warm start.
+search once it has stagnated. Finally each stop of the best plan gets the schedule that
+suits its place in its route (:func:`planner.routing.schedules.polish_schedules`, as in
+the heuristic). The result is never worse than the warm start, and a MIP warm start is
+returned as the MIP scheduled it when nothing beats it.
 
 Deterministic for a seed when ``params['max_iterations']`` (tree iterations) is given:
 the ILS phases then run at most ``params['warm_iterations']`` rounds each.
@@ -26,6 +29,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Mapping
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -33,6 +37,7 @@ import numpy as np
 from planner.instance import Instance
 from planner.plan import PlanData, build_solution
 from planner.result import SolveResult, make_result
+from planner.routing.schedules import Schedules, polish_schedules
 from planner.routing.search import FEASIBLE_EPS
 from planner.routing.state import RouteState
 from planner.routing.tree import TreeSearch
@@ -50,6 +55,7 @@ DEFAULTS: dict[str, float] = {
     "rollout_k": 5,
     "warm_iterations": 50,
     "mip_max_parking": 8,
+    "mip_share": 0.2,
 }
 
 
@@ -77,7 +83,7 @@ def solve_mcts(
     history: list[tuple[float, float]] = []
     stats = IlsStats()
     info: dict[str, Any] = {}
-    start_s, start_routes = _start(instance, data, seed, opts, max_iter, time_limit, info)
+    start_s, start_routes, mip = _start(instance, data, seed, opts, max_iter, time_limit, info)
     search = TreeSearch(data, rng, opts)
 
     def intensify(routes: list[list[int]], first: bool) -> tuple[float, list[list[int]]] | None:
@@ -120,7 +126,16 @@ def solve_mcts(
     score, routes = search.best_score, search.best_routes
     if score < warm_s:
         score, routes = warm_s, warm_routes
-    solution = build_solution(data, routes, method="mcts")
+    info["default_schedule_score"] = score
+    schedules: Schedules = {}
+    if params.get("schedules", True):
+        score, schedules = polish_schedules(data, routes, deadline=started + time_limit)
+    info["polished_stops"] = len(schedules)
+    solution = build_solution(data, routes, method="mcts", schedules=schedules)
+    if mip is not None and mip.evaluation.score > score + 1e-9:
+        solution = replace(mip.solution, method="mcts")
+        score = mip.evaluation.score
+        info["returned"] = "mip warm start"
     info.update(
         polished=search.polished,
         tree_nodes=search.nodes,
@@ -149,23 +164,30 @@ def _start(
     max_iter: Any,
     budget: float,
     info: dict[str, Any],
-) -> tuple[float, list[list[int]]]:
-    """The first incumbent: the heuristic's greedy start, or the MIP's plan if better."""
+) -> tuple[float, list[list[int]], SolveResult | None]:
+    """The first incumbent: the heuristic's greedy start, or the MIP's plan if better.
+
+    Also returns the MIP's result when it ran (its own stop schedules may score more than
+    the default schedules the search prices routes with), to be compared at the end.
+    """
     greedy = solve_greedy(instance, time_limit=max(0.05, 0.1 * budget), seed=seed)
     routes = routes_of(data, greedy.solution)
     score = RouteState(data, routes).score()
     info["greedy_score"] = greedy.evaluation.score
     info["warm"] = "heuristic"
     mip = _try_mip(instance, data, opts, max_iter, budget)
-    if mip is not None and mip[0] > score + 1e-9:
-        score, routes = mip
+    if mip is None:
+        return score, routes, None
+    info["mip_score"] = mip[2].evaluation.score
+    if mip[0] > score + 1e-9:
+        score, routes = mip[0], mip[1]
         info["warm"] = "mip"
-    return score, routes
+    return score, routes, mip[2]
 
 
 def _try_mip(
     instance: Instance, data: PlanData, opts: dict[str, float], max_iter: Any, budget: float
-) -> tuple[float, list[list[int]]] | None:
+) -> tuple[float, list[list[int]], SolveResult] | None:
     """The MIP's plan on small instances, when ``planner.solvers.mip`` exists (else None)."""
     if max_iter is not None or data.n_parking > opts["mip_max_parking"]:
         return None
@@ -173,12 +195,13 @@ def _try_mip(
         from planner.solvers.mip import solve_mip
     except ImportError:
         return None
-    result = solve_mip(instance, time_limit=max(0.5, 0.2 * budget), seed=0, params={})
+    result = solve_mip(instance, time_limit=max(0.5, opts["mip_share"] * budget), seed=0, params={})
     if not result.evaluation.feasible:
         return None
     routes = routes_of(data, result.solution)
     state = RouteState(data, routes)
     if state.violation() > FEASIBLE_EPS:
         return None
-    # the MIP may schedule stops differently; keep the default-schedule score we can rebuild
-    return state.score(), routes
+    # the MIP may schedule stops differently: the search continues from the score of its
+    # routes with default schedules, and the MIP's own plan is kept for the end
+    return state.score(), routes, result

@@ -37,9 +37,14 @@ def _enumerate(instance: Instance) -> float:
 def test_mcts_reaches_the_enumerated_optimum_on_tiny_instances(seed: int) -> None:
     inst = _tiny(seed)
     optimum = _enumerate(inst)
-    result = solve(inst, "mcts", time_limit=30, seed=seed, params=BUDGET)
-    assert result.evaluation.feasible
-    assert result.score == pytest.approx(optimum, rel=1e-9, abs=1e-9)
+    routed = solve(inst, "mcts", time_limit=30, seed=seed, params={**BUDGET, "schedules": False})
+    assert routed.evaluation.feasible
+    assert routed.score == pytest.approx(optimum, rel=1e-9, abs=1e-9)
+    # choosing each stop's schedule for its place in the route can only add to that
+    polished = solve(inst, "mcts", time_limit=30, seed=seed, params=BUDGET)
+    assert polished.solution.routes == routed.solution.routes
+    assert polished.score >= optimum - 1e-9
+    assert polished.claimed_score == pytest.approx(polished.score, rel=1e-9, abs=1e-9)
 
 
 def test_mcts_is_deterministic_for_a_seed_and_exact() -> None:
@@ -63,6 +68,17 @@ def test_mcts_never_returns_worse_than_its_warm_start(seed: int) -> None:
     assert result.evaluation.feasible
     scores = [s for _, s in result.history]
     assert scores == sorted(scores)
+
+
+def test_mcts_is_never_below_its_mip_warm_start() -> None:
+    # On this instance the MIP's stop schedules beat every route with default schedules.
+    inst = generate(preset_config("paper-s"), 3)
+    params = {"schedules": False, "mip_share": 0.8}
+    result = solve(inst, "mcts", time_limit=8.0, seed=0, params=params)
+    assert result.info["default_schedule_score"] < result.info["mip_score"] - 1e-6
+    assert result.score >= result.info["mip_score"] - 1e-9
+    assert result.info["returned"] == "mip warm start"
+    assert result.evaluation.feasible
 
 
 def test_mcts_is_anytime_under_the_clock() -> None:
