@@ -111,6 +111,7 @@ class DroneSim:
         self.G = np.empty((n, c + 1))
         self.W = np.empty((n, c + 1, 2))
         self.move_ok = np.empty((n, len(self.dirs)), dtype=bool)
+        self._gpos = np.full((n, 2), np.nan)  # where G, W, move_ok were last computed
         self.stats = Stats()
         self.current: list[Sortie | None] = [None] * n
         #: Constant inputs of the observation kernels (:mod:`rl.obs` fills it on first use).
@@ -142,7 +143,7 @@ class DroneSim:
     def _state(self) -> tuple[np.ndarray, ...]:
         return (self.pos, self.vel, self.battery, self.carrying, self.status, self.load_left,
                 self.served, self.served_by, self.served_min, self.in_contact, self.G, self.W,
-                self.move_ok, self.phi)  # fmt: skip
+                self.move_ok, self.phi, self._gpos)  # fmt: skip
 
     # -- derived quantities ---------------------------------------------------------------
     @property
@@ -161,7 +162,7 @@ class DroneSim:
     def refresh(self) -> None:
         """Recompute geodesics from the drones and the obstacle action mask."""
         g = self.geo
-        ks.refresh(self.pos, self.dirs, self.step_km, g.targets, g.vertices, g.vt,
+        ks.refresh(self.pos, self._gpos, self.dirs, self.step_km, g.targets, g.vertices, g.vt,
                    self.obstacles.geom, self.G, self.W, self.move_ok)  # fmt: skip
 
     # -- the step ---------------------------------------------------------------------------

@@ -56,55 +56,90 @@ def inside_concave(qx: float, qy: float, cverts: np.ndarray, coff: np.ndarray) -
 
 
 @njit(cache=True)
-def enters(ax: float, ay: float, bx: float, by: float, geom: tuple) -> bool:  # type: ignore[type-arg]
-    """Whether the segment ``a -> b`` meets the interior of an obstacle.
+def segments_from(
+    ax: float,
+    ay: float,
+    ends: np.ndarray,
+    geom: tuple,  # type: ignore[type-arg]
+    out: np.ndarray,
+) -> None:
+    """Whether each segment ``a -> ends[j]`` meets the interior of an obstacle (``out[j]``).
 
     Separating-axis test against every convex piece whose bounding box it overlaps (the
     piece's edge normals and the segment's normal are the candidate axes), then, for
     triangulated concave polygons, whether its midpoint is strictly inside (a segment along
-    an internal diagonal touches its triangles only on their boundaries).
+    an internal diagonal touches its triangles only on their boundaries). One origin and
+    many ends per call: the loop over ends then compiles to code about 3x faster than one
+    call per segment.
     """
     verts, normals, valid, pmin, pmax, box, cverts, coff = geom
-    if verts.shape[0] == 0:
-        return False
-    slox, sloy, shix, shiy = min(ax, bx), min(ay, by), max(ax, bx), max(ay, by)
-    mx, my = -(by - ay), bx - ax
-    ml = math.hypot(mx, my)
-    okm = ml > 1e-12
-    if okm:
-        mx, my = mx / ml, my / ml
-    c = ax * mx + ay * my
-    for p in range(verts.shape[0]):
-        if not (slox < box[p, 2] and sloy < box[p, 3] and shix > box[p, 0] and shiy > box[p, 1]):
-            continue
-        separated = False
-        for v in range(verts.shape[1]):
-            if not valid[p, v]:
+    for j in range(ends.shape[0]):
+        bx, by = ends[j, 0], ends[j, 1]
+        slox, sloy, shix, shiy = min(ax, bx), min(ay, by), max(ax, bx), max(ay, by)
+        mx, my, c, okm, have_m = 0.0, 0.0, 0.0, False, False
+        hit = False
+        for p in range(box.shape[0]):
+            if not (
+                slox < box[p, 2] and sloy < box[p, 3] and shix > box[p, 0] and shiy > box[p, 1]
+            ):
                 continue
-            nx, ny = normals[p, v, 0], normals[p, v, 1]
-            pa, pb = ax * nx + ay * ny, bx * nx + by * ny
-            if max(pa, pb) <= pmin[p, v] + EPS or pmax[p, v] <= min(pa, pb) + EPS:
-                separated = True
-                break
-        if separated:
-            continue
-        if okm:
-            lo, hi = np.inf, -np.inf
+            separated = False
             for v in range(verts.shape[1]):
-                pv = verts[p, v, 0] * mx + verts[p, v, 1] * my
-                lo, hi = min(lo, pv), max(hi, pv)
-            if hi <= c + EPS or lo >= c - EPS:
+                if not valid[p, v]:
+                    continue
+                nx, ny = normals[p, v, 0], normals[p, v, 1]
+                pa, pb = ax * nx + ay * ny, bx * nx + by * ny
+                if max(pa, pb) <= pmin[p, v] + EPS or pmax[p, v] <= min(pa, pb) + EPS:
+                    separated = True
+                    break
+            if separated:
                 continue
-        return True
-    return len(coff) > 1 and inside_concave(0.5 * (ax + bx), 0.5 * (ay + by), cverts, coff)
+            if not have_m:  # the segment's own axis, normalised only when a piece needs it
+                have_m = True
+                mx, my = -(by - ay), bx - ax
+                ml = math.hypot(mx, my)
+                okm = ml > 1e-12
+                if okm:
+                    mx, my = mx / ml, my / ml
+                    c = ax * mx + ay * my
+            if okm:
+                lo, hi = np.inf, -np.inf
+                for v in range(verts.shape[1]):
+                    pv = verts[p, v, 0] * mx + verts[p, v, 1] * my
+                    lo, hi = min(lo, pv), max(hi, pv)
+                if hi <= c + EPS or lo >= c - EPS:
+                    continue
+            hit = True
+            break
+        if not hit and len(coff) > 1 and box.shape[0] > 0:
+            hit = inside_concave(0.5 * (ax + bx), 0.5 * (ay + by), cverts, coff)
+        out[j] = hit
+
+
+@njit(cache=True)
+def enters(ax: float, ay: float, bx: float, by: float, geom: tuple) -> bool:  # type: ignore[type-arg]
+    """Whether the single segment ``a -> b`` meets an obstacle interior (:func:`segments_from`)."""
+    end = np.empty((1, 2))
+    end[0, 0], end[0, 1] = bx, by
+    out = np.empty(1, dtype=np.bool_)
+    segments_from(ax, ay, end, geom, out)
+    return out[0]
 
 
 @njit(cache=True)
 def segments_enter(a: np.ndarray, b: np.ndarray, geom: tuple) -> np.ndarray:  # type: ignore[type-arg]
-    """:func:`enters` for each segment ``a[i] -> b[i]`` of two ``(N, 2)`` arrays."""
+    """:func:`segments_from` for each segment ``a[i] -> b[i]`` of two ``(N, 2)`` arrays.
+
+    Runs of segments sharing their start (as from a broadcast) go in one call.
+    """
     out = np.zeros(a.shape[0], dtype=np.bool_)
-    for i in range(a.shape[0]):
-        out[i] = enters(a[i, 0], a[i, 1], b[i, 0], b[i, 1], geom)
+    i = 0
+    while i < a.shape[0]:
+        j = i + 1
+        while j < a.shape[0] and a[j, 0] == a[i, 0] and a[j, 1] == a[i, 1]:
+            j += 1
+        segments_from(a[i, 0], a[i, 1], b[i:j], geom, out[i:j])
+        i = j
     return out
 
 
@@ -138,6 +173,62 @@ def rays(
 
 
 @njit(cache=True)
+def geodesic_row(
+    px: float,
+    py: float,
+    targets: np.ndarray,
+    verts: np.ndarray,
+    vt: np.ndarray,
+    geom: tuple,  # type: ignore[type-arg]
+    dist: np.ndarray,
+    way: np.ndarray,
+    vis: np.ndarray,
+    d_v: np.ndarray,
+    blocked_v: np.ndarray,
+    blocked_t: np.ndarray,
+) -> None:
+    """Geodesic distance ``dist (t,)`` and waypoint direction ``way (t, 2)`` from one point.
+
+    The shortest path bends only at obstacle vertices, so it is the straight segment when
+    the target is visible, else the best visible vertex ``v`` plus the precomputed
+    ``vt[v, target]``. ``vis``, ``d_v``, ``blocked_v`` (one entry per vertex) and
+    ``blocked_t`` (one per target) are scratch buffers.
+    """
+    segments_from(px, py, verts, geom, blocked_v)
+    segments_from(px, py, targets, geom, blocked_t)
+    n_vis = 0
+    for v in range(verts.shape[0]):
+        dv = math.hypot(verts[v, 0] - px, verts[v, 1] - py)
+        if dv > 1e-9 and not blocked_v[v]:
+            vis[n_vis], d_v[n_vis] = v, dv
+            n_vis += 1
+    for t in range(targets.shape[0]):
+        wx, wy = targets[t, 0] - px, targets[t, 1] - py
+        d, norm = np.inf, -1.0
+        if not blocked_t[t]:
+            d = norm = math.hypot(wx, wy)
+        # A visible target is reached straight: a detour via a vertex is longer by the
+        # triangle inequality (far beyond the 1e-12 margin), so only hidden targets scan
+        # the vertices; invisible vertices add inf and never win, so only the visible ones
+        # are scanned; ties go to the lowest vertex index, as in an argmin.
+        best, via, d_best = -1, np.inf, 0.0
+        for q in range(n_vis if blocked_t[t] else 0):
+            x = d_v[q] + vt[vis[q], t]
+            if x < via:
+                best, via, d_best = vis[q], x, d_v[q]
+        if best >= 0 and via < d - 1e-12:
+            d, norm = via, d_best  # the waypoint is that vertex, d_best away
+            wx, wy = verts[best, 0] - px, verts[best, 1] - py
+        dist[t] = d
+        if norm < 0:
+            norm = math.hypot(wx, wy)
+        if norm > 1e-12:
+            way[t, 0], way[t, 1] = wx / norm, wy / norm
+        else:
+            way[t, 0], way[t, 1] = 0.0, 0.0
+
+
+@njit(cache=True)
 def geodesics(
     pts: np.ndarray,
     extra: np.ndarray,
@@ -149,42 +240,15 @@ def geodesics(
     way: np.ndarray,
     extra_blocked: np.ndarray,
 ) -> None:
-    """Geodesic distances and first-waypoint directions, written into the outputs.
-
-    The shortest path from a point bends only at obstacle vertices, so it is the straight
-    segment when the target is visible, else the best visible vertex ``v`` plus the
-    precomputed ``vt[v, target]``. ``dist (n, t)``, ``way (n, t, 2)`` (unit vectors, zero at
-    the target) and ``extra_blocked (n, e)`` (whether ``pts[i] -> extra[i, j]`` enters an
-    obstacle) are filled in.
-    """
-    nt, nv = targets.shape[0], verts.shape[0]
-    d_v = np.empty(nv)
+    """:func:`geodesic_row` from each of ``pts (n, 2)``, written into ``dist (n, t)`` and
+    ``way (n, t, 2)``; ``extra_blocked (n, e)`` tells whether ``pts[i] -> extra[i, j]``
+    enters an obstacle."""
+    nv = verts.shape[0]
+    vis, d_v = np.empty(nv, dtype=np.int64), np.empty(nv)
+    blocked_v, blocked_t = np.empty(nv, dtype=np.bool_), np.empty(targets.shape[0], dtype=np.bool_)
     for i in range(pts.shape[0]):
         px, py = pts[i, 0], pts[i, 1]
-        for v in range(nv):
-            rx, ry = verts[v, 0] - px, verts[v, 1] - py
-            dv = math.hypot(rx, ry)
-            ok = dv > 1e-9 and not enters(px, py, verts[v, 0], verts[v, 1], geom)
-            d_v[v] = dv if ok else np.inf
-        for t in range(nt):
-            wx, wy = targets[t, 0] - px, targets[t, 1] - py
-            d = np.inf
-            if not enters(px, py, targets[t, 0], targets[t, 1], geom):
-                d = math.hypot(wx, wy)
-            if nv:
-                best, via = 0, d_v[0] + vt[0, t]
-                for v in range(1, nv):
-                    x = d_v[v] + vt[v, t]
-                    if x < via:
-                        best, via = v, x
-                if via < d - 1e-12:
-                    d = via
-                    wx, wy = verts[best, 0] - px, verts[best, 1] - py
-            dist[i, t] = d
-            norm = math.hypot(wx, wy)
-            if norm > 1e-12:
-                way[i, t, 0], way[i, t, 1] = wx / norm, wy / norm
-            else:
-                way[i, t, 0], way[i, t, 1] = 0.0, 0.0
-        for j in range(extra.shape[1]):
-            extra_blocked[i, j] = enters(px, py, extra[i, j, 0], extra[i, j, 1], geom)
+        geodesic_row(
+            px, py, targets, verts, vt, geom, dist[i], way[i], vis, d_v, blocked_v, blocked_t
+        )
+        segments_from(px, py, extra[i], geom, extra_blocked[i])

@@ -39,17 +39,22 @@ def _clip1(x: float) -> float:
 
 @njit(cache=True)
 def _nearest(d: np.ndarray, out: np.ndarray) -> int:
-    """Indices of the ``len(out)`` smallest ``d`` (ties by index, like a stable argsort)."""
-    m = min(len(out), len(d))
-    for s in range(m):
-        best = -1
-        for j in range(len(d)):
-            taken = False
-            for q in range(s):
-                taken |= out[q] == j
-            if not taken and (best < 0 or d[j] < d[best]):
-                best = j
-        out[s] = best
+    """Indices of the ``len(out)`` smallest ``d`` (ties by index, like a stable argsort).
+
+    One pass with insertion into the short sorted list; returns how many were filled.
+    """
+    m = 0
+    if len(out) == 0:
+        return 0
+    for j in range(len(d)):
+        if m == len(out) and not d[j] < d[out[m - 1]]:
+            continue
+        q = m if m < len(out) else m - 1
+        while q > 0 and d[j] < d[out[q - 1]]:
+            out[q] = out[q - 1]
+            q -= 1
+        out[q] = j
+        m = min(m + 1, len(out))
     return m
 
 

@@ -23,7 +23,7 @@ import math
 import numpy as np
 from numba import njit
 
-from rl.kernels import enters, geodesics
+from rl.kernels import enters, geodesic_row, segments_from
 
 LOADING, READY, FLYING, DONE, LOST = 0, 1, 2, 3, 4
 (STEP_KM, DT_MIN, DAMPING, DELIVERY_KM, DOCK_KM, START_MIN, HORIZON_MIN, W_OBSTACLE,
@@ -93,6 +93,7 @@ def finish_loading(
 @njit(cache=True)
 def refresh(
     pos: np.ndarray,
+    gpos: np.ndarray,
     dirs: np.ndarray,
     step_km: float,
     targets: np.ndarray,
@@ -103,19 +104,27 @@ def refresh(
     w: np.ndarray,
     move_ok: np.ndarray,
 ) -> None:
-    """Geodesics from the drones (``g``, ``w``) and which moves stay clear (``move_ok``)."""
-    n, na = pos.shape[0], dirs.shape[0]
-    cand = np.empty((n, na - 1, 2))
-    for i in range(n):
+    """Geodesics from the drones (``g``, ``w``) and which moves stay clear (``move_ok``).
+
+    They depend on the position only, so a drone still where it was at its last refresh
+    (``gpos``: parked, loading, lost, hovering) keeps its rows; the others are recomputed.
+    """
+    nv, na = gverts.shape[0], dirs.shape[0]
+    vis, d_v = np.empty(nv, dtype=np.int64), np.empty(nv)
+    blocked_v, blocked_t = np.empty(nv, dtype=np.bool_), np.empty(targets.shape[0], dtype=np.bool_)
+    cand, blocked = np.empty((na - 1, 2)), np.empty(na - 1, dtype=np.bool_)
+    for i in range(pos.shape[0]):
+        px, py = pos[i, 0], pos[i, 1]
+        if px == gpos[i, 0] and py == gpos[i, 1]:
+            continue
+        geodesic_row(px, py, targets, gverts, vt, geom, g[i], w[i], vis, d_v, blocked_v, blocked_t)
         for j in range(1, na):
-            cand[i, j - 1, 0] = pos[i, 0] + dirs[j, 0] * step_km
-            cand[i, j - 1, 1] = pos[i, 1] + dirs[j, 1] * step_km
-    blocked = np.empty((n, na - 1), dtype=np.bool_)
-    geodesics(pos, cand, targets, gverts, vt, geom, g, w, blocked)
-    for i in range(n):
+            cand[j - 1, 0], cand[j - 1, 1] = px + dirs[j, 0] * step_km, py + dirs[j, 1] * step_km
+        segments_from(px, py, cand, geom, blocked)
         move_ok[i, 0] = True
         for j in range(1, na):
-            move_ok[i, j] = not blocked[i, j - 1]
+            move_ok[i, j] = not blocked[j - 1]
+        gpos[i, 0], gpos[i, 1] = px, py
 
 
 @njit(cache=True)
@@ -144,7 +153,7 @@ def step(
     """One step of every drone (``t`` is the step being completed, already incremented).
 
     ``state`` = (pos, vel, battery, carrying, status, load_left, served, served_by,
-    served_min, in_contact, g, w, move_ok, phi), mutated in place; ``world`` = (customers,
+    served_min, in_contact, g, w, move_ok, phi, gpos), mutated in place; ``world`` = (customers,
     truck, rewards, allowed, targets, gverts, vt). ``events`` = (customer, closest, new,
     docked, lost, airborne) are overwritten: the customer each drone delivered (-1 for none)
     and where along its move, where the move ended (before docking snaps to the truck),
@@ -157,7 +166,7 @@ def step(
         with ``counts = (blocked, redundant, delivered, collisions, battery_losses, docked)``.
     """
     pos, vel, battery, carrying, status, load_left, served, served_by = state[:8]
-    served_min, in_contact, g, w, move_ok, phi = state[8:]
+    served_min, in_contact, g, w, move_ok, phi, gpos = state[8:]
     customers, truck, rewards, allowed, targets, gverts, vt = world
     ev_cust, ev_closest, ev_new, ev_dock, ev_lost, ev_air = events
     n, c, na = pos.shape[0], customers.shape[0], dirs.shape[0]
@@ -223,10 +232,17 @@ def step(
         keys = np.empty(n * c)
         cand = np.empty(n * c, dtype=np.int64)
         n_cand = 0
+        # Only customers in the move's box grown by the radius can be reached (the margin
+        # keeps every borderline case for the exact test).
+        reach = dkm * (1.0 + 1e-9) + 1e-12
         for i in range(n):
             red = 0
-            for k in range(c):
+            lox, hix = min(old[i, 0], new[i, 0]) - reach, max(old[i, 0], new[i, 0]) + reach
+            loy, hiy = min(old[i, 1], new[i, 1]) - reach, max(old[i, 1], new[i, 1]) + reach
+            for k in range(c if flying[i] else 0):
                 cx, cy = customers[k, 0], customers[k, 1]
+                if cx < lox or cx > hix or cy < loy or cy > hiy:
+                    continue
                 d, tpar[i, k] = seg_point(old[i, 0], old[i, 1], new[i, 0], new[i, 1], cx, cy)
                 if not d <= dkm:
                     continue
@@ -305,12 +321,14 @@ def step(
         )
     n_coll = 0
     if air.sum() > 1:
+        near = max(par[PROX_KM], par[COLL_KM])  # farther apart on one axis: neither applies
         for i in range(n):
             close, new_contact = False, 0
             for j in range(n):
                 contact = False
-                if air[i] and air[j] and i != j:
-                    dd = math.hypot(pos[i, 0] - pos[j, 0], pos[i, 1] - pos[j, 1])
+                dx, dy = pos[i, 0] - pos[j, 0], pos[i, 1] - pos[j, 1]
+                if air[i] and air[j] and i != j and abs(dx) < near and abs(dy) < near:
+                    dd = math.hypot(dx, dy)
                     close |= dd < par[PROX_KM]
                     contact = dd < par[COLL_KM]
                     if contact and not in_contact[i, j]:
@@ -324,7 +342,7 @@ def step(
     else:
         in_contact[:] = False
     # Shaping towards the target, measured against the targets before this step's events.
-    refresh(pos, dirs, step_km, targets, gverts, vt, geom, g, w, move_ok)
+    refresh(pos, gpos, dirs, step_km, targets, gverts, vt, geom, g, w, move_ok)
     phi_pre = potential(g, served_before, carrying | delivered, allowed)
     for i in range(n):
         if movers[i]:
