@@ -24,7 +24,7 @@ from pettingzoo import ParallelEnv
 
 from rl.config import EnvOptions, Scenario, ScenarioConfig, StopScenario, resolve_scenario
 from rl.core import DONE, LOST, DroneSim
-from rl.obs import action_mask, global_size, global_state, local_obs, local_size
+from rl.obs import global_size, global_state, local_obs, local_size
 from rl.world import make_layout
 
 #: Bound of the observation boxes (observations lie well inside).
@@ -110,6 +110,7 @@ class DroneStopParallelEnv(_SimHolder, ParallelEnv):  # type: ignore[misc]
     ) -> None:
         self._setup(scenario, options, seed, render_mode, record)
         self.possible_agents = [f"drone_{i}" for i in range(self.n_drones)]
+        self._index = {a: i for i, a in enumerate(self.possible_agents)}
         self.agents: list[str] = []
         self._obs_space = spaces.Box(
             -OBS_BOUND, OBS_BOUND, (local_size(self.options),), dtype=np.float32
@@ -133,15 +134,22 @@ class DroneStopParallelEnv(_SimHolder, ParallelEnv):  # type: ignore[misc]
         """Draw a new layout (reseeding when ``seed`` is given); all drones start loading."""
         sim = self._new_sim(seed)
         self.agents = list(self.possible_agents)
-        return self._obs(sim), self._infos(sim)
+        obs, mask = self._obs(sim)
+        return obs, self._infos(mask)
 
-    def _obs(self, sim: DroneSim) -> dict[str, np.ndarray]:
+    def _obs(self, sim: DroneSim) -> tuple[dict[str, np.ndarray], np.ndarray]:
+        """Observation rows of the live agents (views of one array) and the int8 masks."""
         obs = local_obs(sim)
-        return {a: obs[int(a.split("_")[1])] for a in self.agents}
+        # The observation ends with the action mask (1.0 / 0.0): no second computation.
+        mask = obs[:, obs.shape[1] - self.options.n_actions :].astype(np.int8)
+        if len(self.agents) == self.n_drones:
+            return dict(zip(self.agents, obs, strict=True)), mask
+        idx = self._index
+        return {a: obs[idx[a]] for a in self.agents}, mask
 
-    def _infos(self, sim: DroneSim) -> dict[str, dict[str, Any]]:
-        mask = action_mask(sim).astype(np.int8)
-        return {a: {"action_mask": mask[int(a.split("_")[1])]} for a in self.agents}
+    def _infos(self, mask: np.ndarray) -> dict[str, dict[str, Any]]:
+        idx = self._index
+        return {a: {"action_mask": mask[idx[a]]} for a in self.agents}
 
     def state(self) -> np.ndarray:
         """The padded global state (what the centralised critic sees)."""
@@ -160,17 +168,19 @@ class DroneStopParallelEnv(_SimHolder, ParallelEnv):  # type: ignore[misc]
         """Advance every drone one step (see :meth:`rl.core.DroneSim.step`)."""
         assert self.sim is not None, "call reset() first"
         sim = self.sim
-        act = np.zeros(self.n_drones, dtype=int)
+        idx = self._index
+        act = np.zeros(self.n_drones, dtype=np.int64)
         for agent, a in actions.items():
-            act[int(agent.split("_")[1])] = int(a)
+            act[idx[agent]] = int(a)
         r, terminated, truncated = sim.step(act)
-        ended = (sim.status == DONE) | (sim.status == LOST)
-        obs = self._obs(sim)
-        infos = self._infos(sim)
-        rewards = {a: float(r[int(a.split("_")[1])]) for a in self.agents}
-        terms = {a: bool(terminated or ended[int(a.split("_")[1])]) for a in self.agents}
-        truncs = {a: bool(truncated) for a in self.agents}
-        self.agents = [a for a in self.agents if not (terms[a] or truncs[a])]
+        ended = ((sim.status == DONE) | (sim.status == LOST)).tolist()
+        obs, mask = self._obs(sim)
+        infos = self._infos(mask)
+        rl = r.tolist()
+        rewards = {a: rl[idx[a]] for a in self.agents}
+        terms = {a: terminated or ended[idx[a]] for a in self.agents}
+        truncs = dict.fromkeys(self.agents, truncated)
+        self.agents = [a for a in self.agents if not (terms[a] or truncated)]
         return obs, rewards, terms, truncs, infos
 
 
@@ -202,11 +212,13 @@ class DroneStopEnv(_SimHolder, gymnasium.Env[np.ndarray, np.ndarray]):  # type: 
         """Draw a new layout (reseeding when ``seed`` is given); all drones start loading."""
         super().reset(seed=seed)
         sim = self._new_sim(seed)
-        return local_obs(sim), self._full_info(sim)
+        obs = local_obs(sim)
+        return obs, self._full_info(sim, obs)
 
-    def _full_info(self, sim: DroneSim) -> dict[str, Any]:
+    def _full_info(self, sim: DroneSim, obs: np.ndarray) -> dict[str, Any]:
         info = self._info(sim)
-        info["action_mask"] = action_mask(sim).astype(np.int8)
+        # The observation ends with the action mask (1.0 / 0.0): no second computation.
+        info["action_mask"] = obs[:, obs.shape[1] - self.options.n_actions :].astype(np.int8)
         info["state"] = global_state(sim)
         return info
 
@@ -214,7 +226,8 @@ class DroneStopEnv(_SimHolder, gymnasium.Env[np.ndarray, np.ndarray]):  # type: 
         """Advance every drone one step (see :meth:`rl.core.DroneSim.step`)."""
         assert self.sim is not None, "call reset() first"
         r, terminated, truncated = self.sim.step(np.asarray(action))
-        return local_obs(self.sim), float(r.sum()), terminated, truncated, self._full_info(self.sim)
+        obs = local_obs(self.sim)
+        return obs, float(r.sum()), terminated, truncated, self._full_info(self.sim, obs)
 
 
 def parallel_env(

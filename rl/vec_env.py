@@ -57,7 +57,10 @@ class DroneVecEnv(VecEnv):
         self._pending: list[int | None] = [None] * len(self.scenarios)
         self.sims: list[DroneSim] = []
         self._returns = np.zeros(len(self.scenarios))
-        self._actions = np.zeros(self.num_envs, dtype=int)
+        self._actions = np.zeros(self.num_envs, dtype=np.int64)
+        # Every copy writes its slots' observations in place (one kernel call each).
+        self._buf = np.zeros((self.num_envs, dim), dtype=np.float32)
+        self._gstate = np.zeros(global_size(options), dtype=np.float32)
 
     # -- VecEnv API ------------------------------------------------------------------------
     def seed(self, seed: int | None = None) -> Sequence[int | None]:
@@ -76,23 +79,27 @@ class DroneVecEnv(VecEnv):
         self._returns[i] = 0.0
         return sim
 
-    def _obs_of(self, sim: DroneSim) -> np.ndarray:
-        g = global_state(sim)
-        loc = local_obs(sim)
-        return np.concatenate([loc, np.broadcast_to(g, (sim.n, len(g)))], axis=1)
+    def _write_obs(self, i: int, sim: DroneSim) -> None:
+        """Slot observations of copy ``i``: ``[local | global]`` rows of the shared buffer."""
+        lo, hi = int(self.offsets[i]), int(self.offsets[i + 1])
+        local_obs(sim, out=self._buf[lo:hi, : self.local_dim])
+        self._buf[lo:hi, self.local_dim :] = global_state(sim, out=self._gstate)
 
     def reset(self) -> np.ndarray:
         """Reset every copy; returns the slot observations."""
         self.sims = [self._reset_copy(i) for i in range(len(self.scenarios))]
-        return np.concatenate([self._obs_of(s) for s in self.sims]).astype(np.float32)
+        for i, sim in enumerate(self.sims):
+            self._write_obs(i, sim)
+        return self._buf.copy()
 
     def step_async(self, actions: np.ndarray) -> None:
         """Store one action per slot."""
-        self._actions = np.asarray(actions, dtype=int).reshape(self.num_envs)
+        self._actions = np.asarray(actions).astype(np.int64).reshape(self.num_envs)
 
     def step_wait(self) -> Any:
         """Step every copy; see the module docstring for dones and infos."""
-        obs_parts, rews, dones = [], [], []
+        rews = np.zeros(self.num_envs, dtype=np.float32)
+        dones = np.zeros(self.num_envs, dtype=bool)
         infos: list[dict[str, Any]] = [{} for _ in range(self.num_envs)]
         for i, sim in enumerate(self.sims):
             lo, hi = int(self.offsets[i]), int(self.offsets[i + 1])
@@ -100,12 +107,14 @@ class DroneVecEnv(VecEnv):
             r, terminated, truncated = sim.step(self._actions[lo:hi])
             r = np.where(was_idle, 0.0, r)
             self._returns[i] += float(r.sum())
-            obs = self._obs_of(sim)
-            done = terminated or truncated
-            if done:
-                for j in range(sim.n):
-                    infos[lo + j]["terminal_observation"] = obs[j].astype(np.float32)
-                    infos[lo + j]["TimeLimit.truncated"] = bool(truncated and not terminated)
+            self._write_obs(i, sim)
+            rews[lo:hi] = r
+            if terminated or truncated:
+                dones[lo:hi] = True
+                time_limit = bool(truncated and not terminated)
+                for j in range(lo, hi):
+                    infos[j]["terminal_observation"] = self._buf[j].copy()
+                    infos[j]["TimeLimit.truncated"] = time_limit
                 st = sim.stats
                 infos[lo]["episode"] = {
                     "r": float(self._returns[i]),
@@ -115,16 +124,8 @@ class DroneVecEnv(VecEnv):
                     "battery_losses": st.battery_losses,
                 }
                 self.sims[i] = self._reset_copy(i)
-                obs = self._obs_of(self.sims[i])
-            obs_parts.append(obs)
-            rews.append(r)
-            dones.append(np.full(sim.n, done))
-        return (
-            np.concatenate(obs_parts).astype(np.float32),
-            np.concatenate(rews).astype(np.float32),
-            np.concatenate(dones),
-            infos,
-        )
+                self._write_obs(i, self.sims[i])
+        return self._buf.copy(), rews, dones, infos
 
     def close(self) -> None:
         """Drop the simulations."""
