@@ -5,10 +5,15 @@ Usage::
     .venv/bin/python benchmarks/bench_rl_env.py            # speed (random actions)
     .venv/bin/python benchmarks/bench_rl_env.py --design   # action set x dynamics
 
-Speed is agent-steps per second with random actions, one process, one thread. "core" is
-the simulation plus every drone's local observation (what the training VecEnv computes);
-"parallel" adds the PettingZoo dict wrapping. ``--design`` flies the scripted controller
-with each action set and dynamics and reports delivered %, flight / shortest and collisions.
+Speed is agent-steps per second with random actions (drawn as one vector per step for every
+env, mpe2 included), one process, one thread, each row with its ratio to mpe2's
+simple_spread_v3 (N=3) measured in the same run. "core" is the simulation plus every
+drone's local observation; "parallel" is the PettingZoo ParallelEnv (dicts per agent);
+"vec" is the training VecEnv (:class:`rl.vec_env.DroneVecEnv`, ``[local | global]`` slot
+observations, about 32 slots: ``32 // drones`` copies, at least one). The numba kernels are
+compiled (or loaded from their cache) before timing. ``--design`` flies the scripted
+controller with each action set and dynamics and reports delivered %, flight / shortest
+and collisions.
 """
 
 from __future__ import annotations
@@ -25,6 +30,7 @@ from rl.env import parallel_env
 from rl.evaluate import evaluate_controller
 from rl.obs import local_obs
 from rl.scripted import ScriptedController
+from rl.vec_env import DroneVecEnv
 from rl.world import make_layout
 
 
@@ -40,9 +46,9 @@ def bench_mpe2(seconds: float) -> float | None:
     while time.perf_counter() - t0 < seconds:
         if not env.agents:
             env.reset()
-        acts = {a: int(rng.integers(0, 5)) for a in env.agents}
+        acts = dict(zip(env.agents, rng.integers(0, 5, len(env.agents)).tolist(), strict=True))
         env.step(acts)
-        steps += 3
+        steps += len(acts)
     return steps / (time.perf_counter() - t0)
 
 
@@ -68,21 +74,40 @@ def bench_parallel(cfg: ScenarioConfig, seconds: float) -> float:
     while time.perf_counter() - t0 < seconds:
         if not env.agents:
             env.reset()
-        acts = {a: int(rng.integers(0, 9)) for a in env.agents}
+        acts = dict(zip(env.agents, rng.integers(0, 9, len(env.agents)).tolist(), strict=True))
         env.step(acts)
         steps += len(acts)
     return steps / (time.perf_counter() - t0)
 
 
-def speed(seconds: float) -> dict[str, object]:
-    out: dict[str, object] = {"mpe2_simple_spread_N3": bench_mpe2(seconds)}
-    for name, cfg in PAPER_SCENARIOS.items():
-        out[f"{name}_core"] = bench_core(cfg, seconds)
-        out[f"{name}_parallel"] = bench_parallel(cfg, seconds)
-    for n in (4, 16, 32, 64):
-        cfg = ScenarioConfig(f"n{n}", n, 3 * n, 6, 1000, customer_sigma_km=1.5,
-                             customer_max_km=3.0)  # fmt: skip
-        out[f"drones{n}_customers{3 * n}_core"] = bench_core(cfg, seconds)
+def bench_vec(cfg: ScenarioConfig, seconds: float) -> float:
+    venv = DroneVecEnv([cfg] * max(1, 32 // cfg.n_drones), EnvOptions(), seed=0)
+    venv.reset()
+    rng = np.random.default_rng(0)
+    steps, t0 = 0, time.perf_counter()
+    while time.perf_counter() - t0 < seconds:
+        venv.step_async(rng.integers(0, 9, venv.num_envs))
+        venv.step_wait()
+        steps += venv.num_envs
+    return steps / (time.perf_counter() - t0)
+
+
+def scaling_scenario(n: int) -> ScenarioConfig:
+    """``n`` drones, ``3 n`` customers, 6 obstacles, paper-l's area and episode length."""
+    return ScenarioConfig(f"drones{n}", n, 3 * n, 6, 1000, customer_sigma_km=1.5,
+                          customer_max_km=3.0)  # fmt: skip
+
+
+def speed(seconds: float) -> dict[str, float | None]:
+    configs = {**PAPER_SCENARIOS, **{f"drones{n}": scaling_scenario(n) for n in (4, 16, 32, 64)}}
+    for cfg in configs.values():  # compile or load the kernels (every array layout) first
+        bench_core(cfg, 0.01), bench_parallel(cfg, 0.01), bench_vec(cfg, 0.01)
+    out: dict[str, float | None] = {"mpe2_simple_spread_N3": bench_mpe2(seconds)}
+    for name, cfg in configs.items():
+        label = f"{name}_c{cfg.n_customers}_o{cfg.n_obstacles}"
+        out[f"{label}_core"] = bench_core(cfg, seconds)
+        out[f"{label}_parallel"] = bench_parallel(cfg, seconds)
+        out[f"{label}_vec"] = bench_vec(cfg, seconds)
     return out
 
 
@@ -105,6 +130,7 @@ def main() -> None:
     ap.add_argument("--seconds", type=float, default=3.0)
     ap.add_argument("--design", action="store_true")
     ap.add_argument("--episodes", type=int, default=20)
+    ap.add_argument("--json", action="store_true", help="also print the results as JSON")
     args = ap.parse_args()
     if args.design:
         print(json.dumps(design(args.episodes), indent=1))
@@ -114,6 +140,8 @@ def main() -> None:
     for k, v in res.items():
         ratio = f"  ({v / base:.2f}x mpe2)" if base and v else ""
         print(f"{k:40s} {v:12.0f} agent-steps/s{ratio}" if v else f"{k:40s} n/a")
+    if args.json:
+        print(json.dumps(res))
 
 
 if __name__ == "__main__":

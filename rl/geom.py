@@ -16,7 +16,6 @@ from collections.abc import Sequence
 
 import numpy as np
 import shapely
-from scipy.sparse.csgraph import csgraph_from_dense, shortest_path
 from shapely import Polygon
 
 from rl import kernels
@@ -25,9 +24,15 @@ Point = tuple[float, float]
 _EPS = kernels.EPS
 
 
+def _next(k: int) -> np.ndarray:
+    """Index of each vertex's successor around a ``k``-gon (``np.roll(range(k), -1)``)."""
+    return np.append(np.arange(1, k), 0) if k else np.zeros(0, dtype=int)
+
+
 def _is_convex(poly: np.ndarray) -> bool:
-    d = np.roll(poly, -1, axis=0) - poly
-    cross = d[:, 0] * np.roll(d, -1, axis=0)[:, 1] - d[:, 1] * np.roll(d, -1, axis=0)[:, 0]
+    nxt = _next(len(poly))
+    d = poly[nxt] - poly
+    cross = d[:, 0] * d[nxt, 1] - d[:, 1] * d[nxt, 0]
     cross = cross[np.abs(cross) > 1e-12]
     return bool(np.all(cross > 0) or np.all(cross < 0))
 
@@ -37,7 +42,8 @@ def convex_pieces(polygons: Sequence[Sequence[Point]]) -> list[np.ndarray]:
     pieces: list[np.ndarray] = []
     for poly in polygons:
         arr = np.asarray(poly, dtype=float).reshape(-1, 2)
-        if len(arr) > 1 and np.allclose(arr[0], arr[-1]):
+        # np.allclose(first, last), without its per-call overhead.
+        if len(arr) > 1 and bool(np.all(np.abs(arr[0] - arr[-1]) <= 1e-8 + 1e-5 * np.abs(arr[-1]))):
             arr = arr[:-1]
         if _is_convex(arr):
             pieces.append(arr)
@@ -63,25 +69,27 @@ class Obstacles:
         self.n_pieces = len(pieces)
         vmax = max((len(p) for p in pieces), default=3)
         verts = np.zeros((self.n_pieces, vmax, 2))
-        normals = np.zeros((self.n_pieces, vmax, 2))
-        valid = np.zeros((self.n_pieces, vmax), dtype=bool)
+        succ = np.zeros((self.n_pieces, vmax, 2))  # each vertex's successor (padding: itself)
+        real = np.zeros((self.n_pieces, vmax), dtype=bool)
         for i, p in enumerate(pieces):
             k = len(p)
             verts[i, :k] = p
             verts[i, k:] = p[-1]  # padding repeats a real vertex: projections unchanged
-            edge = np.roll(p, -1, axis=0) - p
-            nrm = np.stack([-edge[:, 1], edge[:, 0]], axis=1)
-            length = np.hypot(nrm[:, 0], nrm[:, 1])
-            ok = length > 1e-12
-            normals[i, :k][ok] = nrm[ok] / length[ok, None]
-            valid[i, :k] = ok
+            succ[i, :k] = p[_next(k)]
+            succ[i, k:] = p[-1]
+            real[i, :k] = True
+        edge = succ - verts
+        nrm = np.stack([-edge[..., 1], edge[..., 0]], axis=-1)
+        length = np.hypot(nrm[..., 0], nrm[..., 1])
+        valid = real & (length > 1e-12)
+        normals = np.where(valid[..., None], nrm / np.where(valid, length, 1.0)[..., None], 0.0)
         self._verts = verts
         self._normals = normals
         self._valid = valid
         proj = np.einsum("pvd,pkd->pkv", verts, normals)  # piece vertices on each own axis
         self._pmin = proj.min(axis=2)
         self._pmax = proj.max(axis=2)
-        edges = [np.stack([p, np.roll(p, -1, axis=0)], axis=1) for p in self.polygons]
+        edges = [np.stack([p, p[_next(len(p))]], axis=1) for p in self.polygons]
         self.edges = np.concatenate(edges) if edges else np.zeros((0, 2, 2))
         self.vertices = np.concatenate(self.polygons) if self.polygons else np.zeros((0, 2))
         lo = self._verts.min(axis=1) if self.n_pieces else np.zeros((0, 2))
@@ -160,7 +168,7 @@ class Geodesics:
         graph = np.where(blocked, np.inf, dist)
         np.fill_diagonal(graph, 0.0)
         if nv:
-            full = shortest_path(csgraph_from_dense(graph, null_value=np.inf), method="D")
+            full = kernels.shortest_paths(graph)
             self.vt = full[:nv, nv:]  # vertex -> target
             self.tt = full[nv:, nv:]
         else:
