@@ -23,7 +23,7 @@ from gymnasium.utils import seeding
 from pettingzoo import ParallelEnv
 
 from rl.config import EnvOptions, Scenario, ScenarioConfig, StopScenario, resolve_scenario
-from rl.core import DONE, LOST, DroneSim
+from rl.core import DONE, DroneSim
 from rl.obs import global_size, global_state, local_obs, local_size
 from rl.world import make_layout
 
@@ -173,7 +173,7 @@ class DroneStopParallelEnv(_SimHolder, ParallelEnv):  # type: ignore[misc]
         for agent, a in actions.items():
             act[idx[agent]] = int(a)
         r, terminated, truncated = sim.step(act)
-        ended = ((sim.status == DONE) | (sim.status == LOST)).tolist()
+        ended = (sim.status >= DONE).tolist()  # DONE and LOST are the two last states
         obs, mask = self._obs(sim)
         infos = self._infos(mask)
         rl = r.tolist()

@@ -66,18 +66,18 @@ def local_obs(
     ipar: np.ndarray,
     state: tuple,  # type: ignore[type-arg]
     world: tuple,  # type: ignore[type-arg]
-    ray_dirs: np.ndarray,
-    edge_start: np.ndarray,
-    edge_vec: np.ndarray,
+    geo: tuple,  # type: ignore[type-arg]
 ) -> None:
     """Fill ``out (n, local_size)`` with every drone's local observation.
 
-    ``state`` = (pos, vel, battery, carrying, status, load_left, served, g, w, move_ok) and
+    ``state`` = (pos, vel, battery, carrying, status, load_left, served, g, w, move_ok),
     ``world`` = (customers, rewards, allowed, back), ``back[k]`` being the geodesic km from
-    customer ``k`` back to the truck.
+    customer ``k`` back to the truck, and ``geo`` = (ray directions, obstacle edge starts,
+    edge vectors, truck).
     """
     pos, vel, battery, carrying, status, load_left, served, g, w, move_ok = state
     customers, rewards, allowed, back = world
+    ray_dirs, edge_start, edge_vec = geo[:3]
     n, c = pos.shape[0], customers.shape[0]
     kc, md, nr = ipar[K_CUST], ipar[M_DRONES], ipar[N_RAYS]
     dt, mf, ray_km = par[DT_MIN], par[MAX_FLIGHT], par[RAY_KM]
@@ -176,11 +176,12 @@ def global_state(
     ipar: np.ndarray,
     state: tuple,  # type: ignore[type-arg]
     world: tuple,  # type: ignore[type-arg]
-    truck: np.ndarray,
+    geo: tuple,  # type: ignore[type-arg]
 ) -> None:
     """Fill ``out (global_size,)``: drones, open customers (padded) and the time."""
     pos, _, battery, carrying, status, load_left, served = state[:7]
     customers, rewards = world[:2]
+    truck = geo[3]
     n, c = pos.shape[0], customers.shape[0]
     scale = par[SCALE_KM]
     out[:] = 0.0
@@ -210,3 +211,21 @@ def global_state(
     e = base + 4 * ipar[MAX_CUST]
     out[e] = t / ipar[MAX_STEPS]
     out[e + 1] = n_open / c if c else 0.0
+
+
+@njit(cache=True)
+def slot_obs(
+    out: np.ndarray,
+    n_local: int,
+    t: int,
+    par: np.ndarray,
+    ipar: np.ndarray,
+    state: tuple,  # type: ignore[type-arg]
+    world: tuple,  # type: ignore[type-arg]
+    geo: tuple,  # type: ignore[type-arg]
+) -> None:
+    """Fill the VecEnv's slot rows ``out (n, local + global)``: ``[local | global]`` each."""
+    local_obs(out[:, :n_local], t, par, ipar, state, world, geo)
+    global_state(out[0, n_local:], t, par, ipar, state, world, geo)
+    for i in range(1, out.shape[0]):
+        out[i, n_local:] = out[0, n_local:]

@@ -68,7 +68,9 @@ def _prepared(sim: DroneSim) -> tuple[Any, ...]:
         back = np.ascontiguousarray(sim.geo.tt[: sim.c, sim.c])
         world = (sim.geo.targets[: sim.c], sim._rewards, sim._allowed, back)
         ray_dirs = np.ascontiguousarray(DIRECTIONS[1 : 1 + opt.n_rays], dtype=float)
-        sim.obs_cache = (par, ipar, world, ray_dirs)
+        obs = sim.obstacles
+        geo = (ray_dirs, obs.edge_start, obs.edge_vec, sim.geo.targets[sim.c])
+        sim.obs_cache = (par, ipar, world, geo, local_size(opt), global_size(opt))
     return sim.obs_cache
 
 
@@ -87,20 +89,24 @@ def action_mask(sim: DroneSim) -> np.ndarray:
 
 def local_obs(sim: DroneSim, out: np.ndarray | None = None) -> np.ndarray:
     """``(N, local_size)`` float32 local observations (written into ``out`` when given)."""
+    par, ipar, world, geo, n_local, _ = _prepared(sim)
     if out is None:
-        out = np.empty((sim.n, local_size(sim.opt)), dtype=np.float32)
-    par, ipar, world, ray_dirs = _prepared(sim)
-    obs = sim.obstacles
-    kernels_obs.local_obs(
-        out, sim.t, par, ipar, _state(sim), world, ray_dirs, obs.edge_start, obs.edge_vec
-    )
+        out = np.empty((sim.n, n_local), dtype=np.float32)
+    kernels_obs.local_obs(out, sim.t, par, ipar, _state(sim), world, geo)
     return out
 
 
 def global_state(sim: DroneSim, out: np.ndarray | None = None) -> np.ndarray:
     """``(global_size,)`` float32 padded global state (drones, customers, time)."""
+    par, ipar, world, geo, _, n_global = _prepared(sim)
     if out is None:
-        out = np.empty(global_size(sim.opt), dtype=np.float32)
-    par, ipar, world, _ = _prepared(sim)
-    kernels_obs.global_state(out, sim.t, par, ipar, _state(sim), world, sim.geo.targets[sim.c])
+        out = np.empty(n_global, dtype=np.float32)
+    kernels_obs.global_state(out, sim.t, par, ipar, _state(sim), world, geo)
+    return out
+
+
+def slot_obs(sim: DroneSim, out: np.ndarray) -> np.ndarray:
+    """Training slot rows ``[local | global]``, ``(N, local_size + global_size)``, into ``out``."""
+    par, ipar, world, geo, n_local, _ = _prepared(sim)
+    kernels_obs.slot_obs(out, n_local, sim.t, par, ipar, _state(sim), world, geo)
     return out

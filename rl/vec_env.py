@@ -23,8 +23,8 @@ from gymnasium import spaces
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices
 
 from rl.config import EnvOptions, Scenario
-from rl.core import DONE, LOST, DroneSim
-from rl.obs import global_size, global_state, local_obs, local_size
+from rl.core import DroneSim
+from rl.obs import global_size, local_size, slot_obs
 from rl.world import make_layout
 
 OBS_BOUND = 5.0
@@ -47,7 +47,7 @@ class DroneVecEnv(VecEnv):
         self.scenarios = list(scenarios)
         self.options = options
         self.sizes = [s.n_drones for s in self.scenarios]
-        self.offsets = np.cumsum([0, *self.sizes])
+        self.offsets = [int(x) for x in np.cumsum([0, *self.sizes])]
         self.local_dim = local_size(options)
         dim = self.local_dim + global_size(options)
         self.render_mode = None
@@ -60,7 +60,6 @@ class DroneVecEnv(VecEnv):
         self._actions = np.zeros(self.num_envs, dtype=np.int64)
         # Every copy writes its slots' observations in place (one kernel call each).
         self._buf = np.zeros((self.num_envs, dim), dtype=np.float32)
-        self._gstate = np.zeros(global_size(options), dtype=np.float32)
 
     # -- VecEnv API ------------------------------------------------------------------------
     def seed(self, seed: int | None = None) -> Sequence[int | None]:
@@ -81,9 +80,7 @@ class DroneVecEnv(VecEnv):
 
     def _write_obs(self, i: int, sim: DroneSim) -> None:
         """Slot observations of copy ``i``: ``[local | global]`` rows of the shared buffer."""
-        lo, hi = int(self.offsets[i]), int(self.offsets[i + 1])
-        local_obs(sim, out=self._buf[lo:hi, : self.local_dim])
-        self._buf[lo:hi, self.local_dim :] = global_state(sim, out=self._gstate)
+        slot_obs(sim, self._buf[self.offsets[i] : self.offsets[i + 1]])
 
     def reset(self) -> np.ndarray:
         """Reset every copy; returns the slot observations."""
@@ -103,9 +100,8 @@ class DroneVecEnv(VecEnv):
         infos: list[dict[str, Any]] = [{} for _ in range(self.num_envs)]
         for i, sim in enumerate(self.sims):
             lo, hi = int(self.offsets[i]), int(self.offsets[i + 1])
-            was_idle = (sim.status == DONE) | (sim.status == LOST)
+            # Finished (DONE / LOST) drones get exactly 0 from the step: no-op slots.
             r, terminated, truncated = sim.step(self._actions[lo:hi])
-            r = np.where(was_idle, 0.0, r)
             self._returns[i] += float(r.sum())
             self._write_obs(i, sim)
             rews[lo:hi] = r
