@@ -1,0 +1,202 @@
+"""The compiled kernels against independent oracles (shapely, planner.geometry, scipy, numpy).
+
+Segment tests and rays are checked against shapely, geodesic distances against the
+planner's own visibility-graph Dijkstra (:class:`planner.geometry.FlightGeometry`), the
+all-pairs Dijkstra against scipy, the nearest-k selection against a stable numpy argsort.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import shapely
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
+from numpy.testing import assert_allclose, assert_array_equal
+from scipy.sparse.csgraph import csgraph_from_dense, shortest_path
+from shapely import LineString, Polygon
+
+from planner.geometry import FlightGeometry
+from rl import kernels
+from rl.config import PAPER_SCENARIOS, EnvOptions
+from rl.core import DIRECTIONS, DONE, LOST, DroneSim
+from rl.geom import Geodesics, Obstacles
+from rl.kernels_obs import _nearest
+from rl.kernels_sim import seg_point
+from rl.world import make_layout
+
+#: A rectangle (binary-exact corners), a triangle, a concave L and a notched concave shape.
+POLYGONS = [
+    ((0.25, 0.25), (0.75, 0.25), (0.75, 0.625), (0.25, 0.625)),
+    ((-0.9, -0.2), (-0.3, -0.1), (-0.6, 0.5)),
+    ((0.3, -0.9), (1.2, -0.9), (1.2, -0.7), (0.5, -0.7), (0.5, -0.1), (0.3, -0.1)),
+    ((-1.0, 0.8), (0.0, 0.8), (0.0, 1.4), (-0.5, 1.0), (-1.0, 1.4)),
+]
+OBSTACLES = Obstacles(POLYGONS)
+SHAPES = [Polygon(p) for p in POLYGONS]
+SHRUNK = [p.buffer(-1e-7, join_style="mitre") for p in SHAPES]
+#: Coordinates on a 1 um grid: exact touches happen, degenerate micro-segments (which
+#: shapely mishandles) do not.
+coord = st.integers(-1_300_000, 1_500_000).map(lambda i: i / 1e6)
+
+
+def _shapely_enters(a: tuple[float, float], b: tuple[float, float]) -> bool | None:
+    """Interiors meet (shapely's DE-9IM); None when it is within 1e-7 km of the boundary."""
+    if a == b:
+        inside = [p.contains(shapely.Point(a)) for p in SHAPES]
+        near = [p.boundary.distance(shapely.Point(a)) < 1e-7 for p in SHAPES]
+        return None if any(near) else any(inside)
+    seg = LineString([a, b])
+    meets = any(p.relate_pattern(seg, "T********") for p in SHAPES)
+    clearly = any(p.intersects(seg) for p in SHRUNK)
+    return None if meets != clearly else meets
+
+
+@settings(max_examples=400, deadline=None)
+@given(coord, coord, coord, coord)
+def test_segments_enter_matches_shapely(ax: float, ay: float, bx: float, by: float) -> None:
+    want = _shapely_enters((ax, ay), (bx, by))
+    assume(want is not None)
+    got = OBSTACLES.segments_enter(np.array([ax, ay]), np.array([bx, by]))
+    assert bool(got) == want
+
+
+@pytest.mark.parametrize(
+    ("a", "b", "enters"),
+    [
+        ((0.0, 0.25), (1.0, 0.25), False),  # along the rectangle's bottom edge
+        ((0.5, 0.875), (1.0, 0.375), False),  # touches the corner (0.75, 0.625) only
+        ((0.0, 0.0), (0.25, 0.25), False),  # ends on a vertex
+        ((0.125, 0.125), (0.375, 0.375), True),  # crosses a corner into the interior
+        ((0.0, 0.0), (1.0, 0.8), True),  # straight through the rectangle
+        ((0.6, -0.2), (1.0, -0.2), False),  # through the L's notch, outside it
+        ((0.3, -0.9), (0.5, -0.7), True),  # outer to reflex corner: inside the L only
+        ((0.5, 0.5), (0.5, 0.5), True),  # a point inside
+        ((-0.5, 1.2), (-0.5, 1.2), False),  # a point in the notch of the last shape
+    ],
+)
+def test_segments_enter_boundary_cases(
+    a: tuple[float, float], b: tuple[float, float], enters: bool
+) -> None:
+    assert bool(OBSTACLES.segments_enter(np.array(a), np.array(b))) is enters
+    if a != b:
+        seg = LineString([a, b])
+        assert any(p.relate_pattern(seg, "T********") for p in SHAPES) is enters
+
+
+def test_rays_match_shapely() -> None:
+    rng = np.random.default_rng(0)
+    origins = rng.uniform(-1.3, 1.5, (200, 2))
+    dirs = DIRECTIONS[1:]
+    got = OBSTACLES.rays(origins, dirs, 0.5)
+    bounds = shapely.union_all([p.boundary for p in SHAPES])
+    want = np.full_like(got, 0.5)
+    for i, o in enumerate(origins):
+        for j, d in enumerate(dirs):
+            hit = LineString([o, o + 0.5 * d]).intersection(bounds)
+            if not hit.is_empty:
+                want[i, j] = shapely.Point(o).distance(hit)
+    assert_allclose(got, want, atol=1e-9)
+
+
+def _outside(points: np.ndarray) -> np.ndarray:
+    return np.array([not any(p.intersects(shapely.Point(q)) for p in SHAPES) for q in points])
+
+
+def test_geodesics_match_planner_visibility_graph() -> None:
+    rng = np.random.default_rng(1)
+    targets = rng.uniform(-1.3, 1.5, (40, 2))
+    targets = targets[_outside(targets)][:12]
+    points = rng.uniform(-1.3, 1.5, (80, 2))
+    points = points[_outside(points)][:30]
+    geo = Geodesics(OBSTACLES, targets)
+    dist, way, _ = geo.query(points)
+    oracle = FlightGeometry(POLYGONS)
+    want = np.array([[oracle.distance(tuple(p), tuple(t)) for t in targets] for p in points])
+    assert_allclose(dist, want, rtol=1e-9, atol=1e-12)
+    # The waypoint direction is a direction of steepest descent of the true distance.
+    h = 1e-5
+    for i, p in enumerate(points[:10]):
+        for k, t in enumerate(targets):
+            if dist[i, k] > 10 * h:
+                step = oracle.distance(tuple(p + h * way[i, k]), tuple(t))
+                assert step == pytest.approx(want[i, k] - h, abs=1e-8)
+
+
+def test_geodesics_between_targets_match_planner() -> None:
+    rng = np.random.default_rng(2)
+    targets = rng.uniform(-1.3, 1.5, (40, 2))
+    targets = targets[_outside(targets)][:15]
+    geo = Geodesics(OBSTACLES, targets)
+    oracle = FlightGeometry(POLYGONS)
+    want = np.array([[oracle.distance(tuple(a), tuple(b)) for b in targets] for a in targets])
+    assert_allclose(geo.tt, want, rtol=1e-9, atol=1e-12)
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.integers(2, 30), st.integers(0, 2**32 - 1), st.floats(0.0, 0.9))
+def test_shortest_paths_equal_scipy(n: int, seed: int, sparsity: float) -> None:
+    rng = np.random.default_rng(seed)
+    graph = rng.uniform(0.0, 2.0, (n, n))
+    graph[rng.random((n, n)) < sparsity] = np.inf
+    np.fill_diagonal(graph, 0.0)
+    want = shortest_path(csgraph_from_dense(graph, null_value=np.inf), method="D")
+    assert_array_equal(kernels.shortest_paths(graph), want)
+
+
+@settings(max_examples=300, deadline=None)
+@given(coord, coord, coord, coord, coord, coord)
+def test_seg_point_matches_shapely(
+    ax: float, ay: float, bx: float, by: float, px: float, py: float
+) -> None:
+    d, t = seg_point(ax, ay, bx, by, px, py)
+    seg = LineString([(ax, ay), (bx, by)]) if (ax, ay) != (bx, by) else shapely.Point(ax, ay)
+    assert d == pytest.approx(seg.distance(shapely.Point(px, py)), abs=1e-12)
+    assert 0.0 <= t <= 1.0
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    st.lists(st.sampled_from([0.0, 0.5, 1.0, 2.0, np.inf]) | st.floats(0, 3), max_size=30),
+    st.integers(0, 6),
+)
+def test_nearest_is_a_stable_argsort(values: list[float], k: int) -> None:
+    d = np.array(values, dtype=float)
+    out = np.full(k, -1, dtype=np.int64)
+    m = _nearest(d, out)
+    assert m == min(k, len(d))
+    assert_array_equal(out[:m], np.argsort(d, kind="stable")[:m])
+
+
+@pytest.mark.parametrize("scenario", ["paper-s", "paper-l"])
+def test_cached_geodesics_equal_a_fresh_query(scenario: str) -> None:
+    """Rows kept for drones that did not move equal a recomputation from scratch."""
+    opt = EnvOptions()
+    rng = np.random.default_rng(5)
+    sim = DroneSim(make_layout(PAPER_SCENARIOS[scenario], rng, opt), opt)
+    for t in range(60):
+        sim.step(rng.integers(0, 9, sim.n))
+        if t == 30:  # moved by hand: the next refresh must notice
+            sim.pos[0] += 0.05
+            sim.refresh()
+        cand = sim.pos[:, None, :] + sim.dirs[None, 1:, :] * sim.step_km
+        g, w, blocked = sim.geo.query(sim.pos, cand)
+        assert_array_equal(sim.G, g)
+        assert_array_equal(sim.W, w)
+        assert_array_equal(sim.move_ok[:, 1:], ~blocked)
+
+
+def test_finished_drones_get_exactly_zero() -> None:
+    """The VecEnv relies on it for its no-op slots."""
+    opt = EnvOptions()
+    rng = np.random.default_rng(7)
+    sim = DroneSim(make_layout(PAPER_SCENARIOS["paper-m"], rng, opt), opt)
+    seen = 0
+    for _ in range(200):
+        idle = (sim.status == DONE) | (sim.status == LOST)
+        r, terminated, truncated = sim.step(rng.integers(0, 9, sim.n))
+        assert np.all(r[idle] == 0.0)
+        seen += int(idle.sum())
+        if terminated or truncated:
+            break
+    assert seen > 0
