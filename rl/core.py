@@ -87,6 +87,7 @@ class DroneSim:
         self.record = record
         n, c = layout.n_drones, len(layout.customers)
         self.n, self.c = n, c
+        self.drone_index = np.arange(n)  #: 0 .. n-1, shared by the observation calls
         self.obstacles = Obstacles(layout.obstacles)  # type: ignore[arg-type]
         customers = np.ascontiguousarray(layout.customers, dtype=float).reshape(c, 2)
         truck = np.ascontiguousarray(layout.truck, dtype=float)

@@ -138,18 +138,17 @@ class DroneStopParallelEnv(_SimHolder, ParallelEnv):  # type: ignore[misc]
         return obs, self._infos(mask)
 
     def _obs(self, sim: DroneSim) -> tuple[dict[str, np.ndarray], np.ndarray]:
-        """Observation rows of the live agents (views of one array) and the int8 masks."""
-        obs = local_obs(sim)
+        """Observation rows of the live agents (views of one array) and their int8 masks."""
+        if len(self.agents) == self.n_drones:
+            obs = local_obs(sim)
+        else:  # finished drones have left: observe only the others
+            obs = local_obs(sim, rows=np.array([self._index[a] for a in self.agents]))
         # The observation ends with the action mask (1.0 / 0.0): no second computation.
         mask = obs[:, obs.shape[1] - self.options.n_actions :].astype(np.int8)
-        if len(self.agents) == self.n_drones:
-            return dict(zip(self.agents, obs, strict=True)), mask
-        idx = self._index
-        return {a: obs[idx[a]] for a in self.agents}, mask
+        return dict(zip(self.agents, obs, strict=True)), mask
 
     def _infos(self, mask: np.ndarray) -> dict[str, dict[str, Any]]:
-        idx = self._index
-        return {a: {"action_mask": mask[idx[a]]} for a in self.agents}
+        return {a: {"action_mask": m} for a, m in zip(self.agents, mask, strict=True)}
 
     def state(self) -> np.ndarray:
         """The padded global state (what the centralised critic sees)."""

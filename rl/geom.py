@@ -107,6 +107,10 @@ class Obstacles:
         )  # fmt: skip
         self.edge_start = np.ascontiguousarray(self.edges[:, 0])
         self.edge_vec = np.ascontiguousarray(self.edges[:, 1] - self.edges[:, 0])
+        ends = self.edges
+        self.edge_box = np.ascontiguousarray(
+            np.concatenate([ends.min(axis=1), ends.max(axis=1)], axis=1).reshape(-1, 4)
+        )
 
     def segments_enter(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """Whether each segment ``a[i] -> b[i]`` meets an obstacle interior.
@@ -139,7 +143,9 @@ class Obstacles:
         """
         o = np.ascontiguousarray(origins, dtype=float).reshape(-1, 2)
         d = np.ascontiguousarray(dirs, dtype=float).reshape(-1, 2)
-        return np.asarray(kernels.rays(o, d, self.edge_start, self.edge_vec, float(max_km)))
+        return np.asarray(
+            kernels.rays(o, d, self.edge_start, self.edge_vec, self.edge_box, float(max_km))
+        )
 
 
 class Geodesics:

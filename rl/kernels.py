@@ -144,31 +144,64 @@ def segments_enter(a: np.ndarray, b: np.ndarray, geom: tuple) -> np.ndarray:  # 
 
 
 @njit(cache=True)
-def ray_hits(ox: float, oy: float, dx: float, dy: float, p: np.ndarray, e: np.ndarray) -> float:
-    """Distance along the ray ``o + t d`` to the first of the edges ``p[j] -> p[j] + e[j]``."""
-    best = np.inf
+def rays_from(
+    ox: float,
+    oy: float,
+    dirs: np.ndarray,
+    p: np.ndarray,
+    e: np.ndarray,
+    ebox: np.ndarray,
+    max_km: float,
+    out: np.ndarray,
+    near: np.ndarray,
+) -> None:
+    """Distance along each ray ``o + t dirs[r]`` to the first edge ``p[j] -> p[j] + e[j]``.
+
+    ``out[r]`` is capped at ``max_km``. Edges whose box ``ebox[j]`` (lo x, lo y, hi x,
+    hi y) lies farther than ``max_km * |d|`` from the origin on an axis cannot be hit
+    within the cap, so only the others are intersected; ``near`` is a scratch buffer of
+    one entry per edge.
+    """
+    reach = 0.0
+    for r in range(dirs.shape[0]):
+        reach = max(reach, math.hypot(dirs[r, 0], dirs[r, 1]))
+    reach = max_km * reach * (1.0 + 1e-9) + 1e-12
+    m = 0
     for j in range(p.shape[0]):
-        den = dx * e[j, 1] - dy * e[j, 0]
-        if not abs(den) > 1e-12:
-            continue
-        wx, wy = p[j, 0] - ox, p[j, 1] - oy
-        t = (wx * e[j, 1] - wy * e[j, 0]) / den
-        u = (wx * dy - wy * dx) / den
-        if t >= 0 and u >= 0 and u <= 1:
-            best = min(best, t)
-    return best
+        if (ebox[j, 0] <= ox + reach and ebox[j, 2] >= ox - reach
+                and ebox[j, 1] <= oy + reach and ebox[j, 3] >= oy - reach):  # fmt: skip
+            near[m] = j
+            m += 1
+    for r in range(dirs.shape[0]):
+        dx, dy = dirs[r, 0], dirs[r, 1]
+        best = np.inf
+        for q in range(m):
+            j = near[q]
+            den = dx * e[j, 1] - dy * e[j, 0]
+            if not abs(den) > 1e-12:
+                continue
+            wx, wy = p[j, 0] - ox, p[j, 1] - oy
+            t = (wx * e[j, 1] - wy * e[j, 0]) / den
+            u = (wx * dy - wy * dx) / den
+            if t >= 0 and u >= 0 and u <= 1:
+                best = min(best, t)
+        out[r] = min(max_km, best)
 
 
 @njit(cache=True)
 def rays(
-    origins: np.ndarray, dirs: np.ndarray, p: np.ndarray, e: np.ndarray, max_km: float
+    origins: np.ndarray,
+    dirs: np.ndarray,
+    p: np.ndarray,
+    e: np.ndarray,
+    ebox: np.ndarray,
+    max_km: float,
 ) -> np.ndarray:
-    """``(n, r)`` distances along each ray to the first obstacle edge, capped at ``max_km``."""
+    """``(n, r)`` :func:`rays_from` of every origin."""
     out = np.empty((origins.shape[0], dirs.shape[0]))
+    near = np.empty(p.shape[0], dtype=np.int64)
     for i in range(origins.shape[0]):
-        for r in range(dirs.shape[0]):
-            t = ray_hits(origins[i, 0], origins[i, 1], dirs[r, 0], dirs[r, 1], p, e)
-            out[i, r] = min(max_km, t)
+        rays_from(origins[i, 0], origins[i, 1], dirs, p, e, ebox, max_km, out[i], near)
     return out
 
 

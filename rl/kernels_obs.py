@@ -20,7 +20,7 @@ import math
 import numpy as np
 from numba import njit
 
-from rl.kernels import ray_hits
+from rl.kernels import rays_from
 from rl.kernels_sim import FLYING, LOADING, LOST, READY, remaining
 
 STEP_KM, DT_MIN, START_MIN, HORIZON_MIN, MAX_FLIGHT, RAY_KM, SCALE_KM = range(7)
@@ -61,6 +61,7 @@ def _nearest(d: np.ndarray, out: np.ndarray) -> int:
 @njit(cache=True)
 def local_obs(
     out: np.ndarray,
+    rows: np.ndarray,
     t: int,
     par: np.ndarray,
     ipar: np.ndarray,
@@ -68,18 +69,18 @@ def local_obs(
     world: tuple,  # type: ignore[type-arg]
     geo: tuple,  # type: ignore[type-arg]
 ) -> None:
-    """Fill ``out (n, local_size)`` with every drone's local observation.
+    """Fill ``out[r]`` with the local observation of drone ``rows[r]``.
 
     ``state`` = (pos, vel, battery, carrying, status, load_left, served, g, w, move_ok),
     ``world`` = (customers, rewards, allowed, back), ``back[k]`` being the geodesic km from
     customer ``k`` back to the truck, and ``geo`` = (ray directions, obstacle edge starts,
-    edge vectors, truck).
+    edge vectors, truck, edge boxes).
     """
     pos, vel, battery, carrying, status, load_left, served, g, w, move_ok = state
     customers, rewards, allowed, back = world
-    ray_dirs, edge_start, edge_vec = geo[:3]
+    ray_dirs, edge_start, edge_vec, _, edge_box = geo
     n, c = pos.shape[0], customers.shape[0]
-    kc, md, nr = ipar[K_CUST], ipar[M_DRONES], ipar[N_RAYS]
+    kc, md, nr = ipar[K_CUST], ipar[M_DRONES], ray_dirs.shape[0]
     dt, mf, ray_km = par[DT_MIN], par[MAX_FLIGHT], par[RAY_KM]
     speed = par[STEP_KM] / dt
     clock = par[START_MIN] + t * dt
@@ -93,12 +94,14 @@ def local_obs(
     dd = np.empty(n)
     idx = np.empty(kc, dtype=np.int64)
     jdx = np.empty(md, dtype=np.int64)
+    hits, near = np.empty(nr), np.empty(edge_start.shape[0], dtype=np.int64)
     o_mask = out.shape[1] - move_ok.shape[1]
     o_rays = o_mask - nr
     o_drones = 13 + 9 * kc
-    for i in range(n):
+    for r in range(rows.shape[0]):
+        i = rows[r]
         st = status[i]
-        o = out[i]
+        o = out[r]
         n_open, n_allowed = 0, 0
         for k in range(c):
             n_allowed += allowed[i, k]
@@ -158,11 +161,11 @@ def local_obs(
                 o[b + 4] = (vel[j, 0] - vel[i, 0]) / speed
                 o[b + 5] = (vel[j, 1] - vel[i, 1]) / speed
         # Obstacle range sensors and the action mask.
+        rays_from(
+            pos[i, 0], pos[i, 1], ray_dirs, edge_start, edge_vec, edge_box, ray_km, hits, near
+        )
         for q in range(nr):
-            hit = ray_hits(
-                pos[i, 0], pos[i, 1], ray_dirs[q, 0], ray_dirs[q, 1], edge_start, edge_vec
-            )
-            o[o_rays + q] = min(ray_km, hit) / ray_km
+            o[o_rays + q] = hits[q] / ray_km
         moving = (st == READY) | (st == FLYING)
         for a in range(move_ok.shape[1]):
             o[o_mask + a] = move_ok[i, a] and (a == 0 or moving)
@@ -225,7 +228,7 @@ def slot_obs(
     geo: tuple,  # type: ignore[type-arg]
 ) -> None:
     """Fill the VecEnv's slot rows ``out (n, local + global)``: ``[local | global]`` each."""
-    local_obs(out[:, :n_local], t, par, ipar, state, world, geo)
+    local_obs(out[:, :n_local], np.arange(out.shape[0]), t, par, ipar, state, world, geo)
     global_state(out[0, n_local:], t, par, ipar, state, world, geo)
     for i in range(1, out.shape[0]):
         out[i, n_local:] = out[0, n_local:]

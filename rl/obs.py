@@ -69,7 +69,7 @@ def _prepared(sim: DroneSim) -> tuple[Any, ...]:
         world = (sim.geo.targets[: sim.c], sim._rewards, sim._allowed, back)
         ray_dirs = np.ascontiguousarray(DIRECTIONS[1 : 1 + opt.n_rays], dtype=float)
         obs = sim.obstacles
-        geo = (ray_dirs, obs.edge_start, obs.edge_vec, sim.geo.targets[sim.c])
+        geo = (ray_dirs, obs.edge_start, obs.edge_vec, sim.geo.targets[sim.c], obs.edge_box)
         sim.obs_cache = (par, ipar, world, geo, local_size(opt), global_size(opt))
     return sim.obs_cache
 
@@ -87,12 +87,18 @@ def action_mask(sim: DroneSim) -> np.ndarray:
     return mask
 
 
-def local_obs(sim: DroneSim, out: np.ndarray | None = None) -> np.ndarray:
-    """``(N, local_size)`` float32 local observations (written into ``out`` when given)."""
+def local_obs(
+    sim: DroneSim, out: np.ndarray | None = None, rows: np.ndarray | None = None
+) -> np.ndarray:
+    """``(N, local_size)`` float32 local observations (written into ``out`` when given).
+
+    With ``rows`` (drone indices) only those drones' observations, in that order.
+    """
     par, ipar, world, geo, n_local, _ = _prepared(sim)
+    idx = sim.drone_index if rows is None else np.asarray(rows, dtype=np.int64)
     if out is None:
-        out = np.empty((sim.n, n_local), dtype=np.float32)
-    kernels_obs.local_obs(out, sim.t, par, ipar, _state(sim), world, geo)
+        out = np.empty((len(idx), n_local), dtype=np.float32)
+    kernels_obs.local_obs(out, idx, sim.t, par, ipar, _state(sim), world, geo)
     return out
 
 
