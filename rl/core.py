@@ -131,7 +131,7 @@ class DroneSim:
         self._allowed = np.ascontiguousarray(layout.allowed, dtype=bool)
         self._rewards = np.ascontiguousarray(layout.rewards, dtype=float)
         self._world = (customers, truck, self._rewards, self._allowed, self.geo.targets,
-                       self.geo.vertices, self.geo.vt)  # fmt: skip
+                       self.geo.vertices, self.geo.tv)  # fmt: skip
         self._events = (np.empty(n, dtype=np.int64), np.empty((n, 2)), np.empty((n, 2)),
                         np.empty(n, dtype=bool), np.empty(n, dtype=bool),
                         np.empty(n, dtype=bool))  # fmt: skip
@@ -163,7 +163,7 @@ class DroneSim:
     def refresh(self) -> None:
         """Recompute geodesics from the drones and the obstacle action mask."""
         g = self.geo
-        ks.refresh(self.pos, self._gpos, self.dirs, self.step_km, g.targets, g.vertices, g.vt,
+        ks.refresh(self.pos, self._gpos, self.dirs, self.step_km, g.targets, g.vertices, g.tv,
                    self.obstacles.geom, self.G, self.W, self.move_ok)  # fmt: skip
 
     # -- the step ---------------------------------------------------------------------------

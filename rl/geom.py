@@ -180,6 +180,7 @@ class Geodesics:
         else:
             self.vt = np.zeros((0, nt))
             self.tt = graph[nv:, nv:]
+        self.tv = np.ascontiguousarray(self.vt.T)  # target-major copy for the kernels
 
     def query(
         self, points: np.ndarray, extra: np.ndarray | None = None
@@ -210,7 +211,7 @@ class Geodesics:
         direction = np.empty((n, len(self.targets), 2))
         blocked = np.empty((n, ext.shape[1]), dtype=bool)
         kernels.geodesics(
-            pts, ext, self.targets, self.vertices, self.vt, self.obstacles.geom,
+            pts, ext, self.targets, self.vertices, self.tv, self.obstacles.geom,
             dist, direction, blocked,
         )  # fmt: skip
         return dist, direction, blocked

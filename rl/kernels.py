@@ -211,7 +211,7 @@ def geodesic_row(
     py: float,
     targets: np.ndarray,
     verts: np.ndarray,
-    vt: np.ndarray,
+    tv: np.ndarray,
     geom: tuple,  # type: ignore[type-arg]
     dist: np.ndarray,
     way: np.ndarray,
@@ -224,7 +224,8 @@ def geodesic_row(
 
     The shortest path bends only at obstacle vertices, so it is the straight segment when
     the target is visible, else the best visible vertex ``v`` plus the precomputed
-    ``vt[v, target]``. ``vis``, ``d_v``, ``blocked_v`` (one entry per vertex) and
+    ``tv[target, v]`` (target-major: the scan over vertices reads contiguous memory).
+    ``vis``, ``d_v``, ``blocked_v`` (one entry per vertex) and
     ``blocked_t`` (one per target) are scratch buffers.
     """
     segments_from(px, py, verts, geom, blocked_v)
@@ -246,7 +247,7 @@ def geodesic_row(
         # are scanned; ties go to the lowest vertex index, as in an argmin.
         best, via, d_best = -1, np.inf, 0.0
         for q in range(n_vis if blocked_t[t] else 0):
-            x = d_v[q] + vt[vis[q], t]
+            x = d_v[q] + tv[t, vis[q]]
             if x < via:
                 best, via, d_best = vis[q], x, d_v[q]
         if best >= 0 and via < d - 1e-12:
@@ -267,7 +268,7 @@ def geodesics(
     extra: np.ndarray,
     targets: np.ndarray,
     verts: np.ndarray,
-    vt: np.ndarray,
+    tv: np.ndarray,
     geom: tuple,  # type: ignore[type-arg]
     dist: np.ndarray,
     way: np.ndarray,
@@ -282,7 +283,7 @@ def geodesics(
     for i in range(pts.shape[0]):
         px, py = pts[i, 0], pts[i, 1]
         geodesic_row(
-            px, py, targets, verts, vt, geom, dist[i], way[i], vis, d_v, blocked_v, blocked_t
+            px, py, targets, verts, tv, geom, dist[i], way[i], vis, d_v, blocked_v, blocked_t
         )
         segments_from(px, py, extra[i], geom, extra_blocked[i])
 

@@ -98,7 +98,7 @@ def refresh(
     step_km: float,
     targets: np.ndarray,
     gverts: np.ndarray,
-    vt: np.ndarray,
+    tv: np.ndarray,
     geom: tuple,  # type: ignore[type-arg]
     g: np.ndarray,
     w: np.ndarray,
@@ -117,7 +117,7 @@ def refresh(
         px, py = pos[i, 0], pos[i, 1]
         if px == gpos[i, 0] and py == gpos[i, 1]:
             continue
-        geodesic_row(px, py, targets, gverts, vt, geom, g[i], w[i], vis, d_v, blocked_v, blocked_t)
+        geodesic_row(px, py, targets, gverts, tv, geom, g[i], w[i], vis, d_v, blocked_v, blocked_t)
         for j in range(1, na):
             cand[j - 1, 0], cand[j - 1, 1] = px + dirs[j, 0] * step_km, py + dirs[j, 1] * step_km
         segments_from(px, py, cand, geom, blocked)
@@ -154,7 +154,7 @@ def step(
 
     ``state`` = (pos, vel, battery, carrying, status, load_left, served, served_by,
     served_min, in_contact, g, w, move_ok, phi, gpos), mutated in place; ``world`` = (customers,
-    truck, rewards, allowed, targets, gverts, vt). ``events`` = (customer, closest, new,
+    truck, rewards, allowed, targets, gverts, tv). ``events`` = (customer, closest, new,
     docked, lost, airborne) are overwritten: the customer each drone delivered (-1 for none)
     and where along its move, where the move ended (before docking snaps to the truck),
     whether it docked or was lost, and whether it was airborne during the move (paths).
@@ -167,7 +167,7 @@ def step(
     """
     pos, vel, battery, carrying, status, load_left, served, served_by = state[:8]
     served_min, in_contact, g, w, move_ok, phi, gpos = state[8:]
-    customers, truck, rewards, allowed, targets, gverts, vt = world
+    customers, truck, rewards, allowed, targets, gverts, tv = world
     ev_cust, ev_closest, ev_new, ev_dock, ev_lost, ev_air = events
     n, c, na = pos.shape[0], customers.shape[0], dirs.shape[0]
     step_km, dt = par[STEP_KM], par[DT_MIN]
@@ -342,7 +342,7 @@ def step(
     else:
         in_contact[:] = False
     # Shaping towards the target, measured against the targets before this step's events.
-    refresh(pos, gpos, dirs, step_km, targets, gverts, vt, geom, g, w, move_ok)
+    refresh(pos, gpos, dirs, step_km, targets, gverts, tv, geom, g, w, move_ok)
     phi_pre = potential(g, served_before, carrying | delivered, allowed)
     for i in range(n):
         if movers[i]:
