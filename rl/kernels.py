@@ -13,13 +13,42 @@ policies see exactly the observations they were trained on.
 
 from __future__ import annotations
 
+import hashlib
 import math
+from itertools import chain
+from pathlib import Path
 
 import numpy as np
 from numba import njit
 
 #: Tolerance of the separating-axis and inside tests (km): touching is not entering.
 EPS = 1e-9
+
+
+def _drop_stale_caches() -> None:
+    """Delete the cached kernels of this package when any ``rl/kernels*.py`` changed.
+
+    numba keys each cached function on its own source file only, but the step and
+    observation kernels compile these geometry functions into themselves: editing this
+    file alone would leave them running the old code. Best effort (read-only installs keep
+    their caches; numba then recompiles into its user cache as usual).
+    """
+    here = Path(__file__).resolve().parent
+    cache = here / "__pycache__"
+    try:
+        stamp = hashlib.sha1(b"".join(p.read_bytes() for p in sorted(here.glob("kernels*.py"))))
+        marker = cache / "kernels.stamp"
+        if marker.exists() and marker.read_text() == stamp.hexdigest():
+            return
+        for f in chain(cache.glob("kernels*.nbi"), cache.glob("kernels*.nbc")):
+            f.unlink(missing_ok=True)
+        cache.mkdir(exist_ok=True)
+        marker.write_text(stamp.hexdigest())
+    except OSError:
+        pass
+
+
+_drop_stale_caches()
 
 
 @njit(cache=True)
