@@ -5,8 +5,8 @@ Usage::
     .venv/bin/python benchmarks/bench_rl_env.py            # speed (random actions)
     .venv/bin/python benchmarks/bench_rl_env.py --design   # action set x dynamics
 
-Speed is agent-steps per second with random actions (drawn as one vector per step for every
-env, mpe2 included), one process, one thread, each row with its ratio to mpe2's
+Speed is agent-steps per second with uniform random actions (drawn ahead in one block for
+every env, mpe2 included), one process, one thread, each row with its ratio to mpe2's
 simple_spread_v3 (N=3) measured in the same run. "core" is the simulation plus every
 drone's local observation; "parallel" is the PettingZoo ParallelEnv (dicts per agent);
 "vec" is the training VecEnv (:class:`rl.vec_env.DroneVecEnv`, ``[local | global]`` slot
@@ -34,6 +34,24 @@ from rl.vec_env import DroneVecEnv
 from rl.world import make_layout
 
 
+class Actions:
+    """Uniform random actions drawn ahead in one block (then cycled), so that every timed
+    loop, mpe2's included, measures the environment rather than the random generator."""
+
+    def __init__(self, n_actions: int, width: int, rows: int = 4096) -> None:
+        self.table = np.random.default_rng(0).integers(0, n_actions, (rows, width))
+        self.lists = self.table.tolist()
+        self.i = -1
+
+    def array(self) -> np.ndarray:
+        self.i = (self.i + 1) % len(self.table)
+        return self.table[self.i]
+
+    def dict_for(self, agents: list[str]) -> dict[str, int]:
+        self.i = (self.i + 1) % len(self.table)
+        return dict(zip(agents, self.lists[self.i], strict=False))
+
+
 def bench_mpe2(seconds: float) -> float | None:
     try:
         from mpe2 import simple_spread_v3
@@ -41,12 +59,12 @@ def bench_mpe2(seconds: float) -> float | None:
         return None
     env = simple_spread_v3.parallel_env(N=3, max_cycles=25)
     env.reset(seed=0)
-    rng = np.random.default_rng(0)
+    actions = Actions(5, 3)
     steps, t0 = 0, time.perf_counter()
     while time.perf_counter() - t0 < seconds:
         if not env.agents:
             env.reset()
-        acts = dict(zip(env.agents, rng.integers(0, 5, len(env.agents)).tolist(), strict=True))
+        acts = actions.dict_for(env.agents)
         env.step(acts)
         steps += len(acts)
     return steps / (time.perf_counter() - t0)
@@ -56,9 +74,10 @@ def bench_core(cfg: ScenarioConfig, seconds: float) -> float:
     opt = EnvOptions()
     rng = np.random.default_rng(0)
     sim = DroneSim(make_layout(cfg, rng, opt), opt)
+    actions = Actions(opt.n_actions, sim.n)
     steps, t0 = 0, time.perf_counter()
     while time.perf_counter() - t0 < seconds:
-        _, te, tr = sim.step(rng.integers(0, 9, sim.n))
+        _, te, tr = sim.step(actions.array())
         local_obs(sim)
         steps += sim.n
         if te or tr:
@@ -69,12 +88,12 @@ def bench_core(cfg: ScenarioConfig, seconds: float) -> float:
 def bench_parallel(cfg: ScenarioConfig, seconds: float) -> float:
     env = parallel_env(cfg, seed=0)
     env.reset(seed=0)
-    rng = np.random.default_rng(0)
+    actions = Actions(env.options.n_actions, cfg.n_drones)
     steps, t0 = 0, time.perf_counter()
     while time.perf_counter() - t0 < seconds:
         if not env.agents:
             env.reset()
-        acts = dict(zip(env.agents, rng.integers(0, 9, len(env.agents)).tolist(), strict=True))
+        acts = actions.dict_for(env.agents)
         env.step(acts)
         steps += len(acts)
     return steps / (time.perf_counter() - t0)
@@ -83,10 +102,10 @@ def bench_parallel(cfg: ScenarioConfig, seconds: float) -> float:
 def bench_vec(cfg: ScenarioConfig, seconds: float) -> float:
     venv = DroneVecEnv([cfg] * max(1, 32 // cfg.n_drones), EnvOptions(), seed=0)
     venv.reset()
-    rng = np.random.default_rng(0)
+    actions = Actions(venv.options.n_actions, venv.num_envs)
     steps, t0 = 0, time.perf_counter()
     while time.perf_counter() - t0 < seconds:
-        venv.step_async(rng.integers(0, 9, venv.num_envs))
+        venv.step_async(actions.array())
         venv.step_wait()
         steps += venv.num_envs
     return steps / (time.perf_counter() - t0)
