@@ -42,6 +42,27 @@ def __getattr__(name: str) -> Any:
     raise AttributeError(f"module 'rl' has no attribute {name!r}")
 
 
+def warm_up(options: EnvOptions | None = None) -> None:
+    """Build the environment's compiled kernels now, by stepping a small stop a few times.
+
+    numba compiles them on first use: seconds on a fresh install, a fraction of a second
+    once its cache is on disk. Callers with a time budget (the hybrid planner) call this
+    while loading, so that the compile is not charged to their first real flight.
+    """
+    import numpy as np
+
+    from rl.core import DroneSim
+    from rl.obs import local_obs
+    from rl.world import make_layout
+
+    opt = options or EnvOptions()
+    layout = make_layout(PAPER_SCENARIOS["paper-s"], np.random.default_rng(0), opt)
+    sim = DroneSim(layout, opt, record=True)
+    for _ in range(3):
+        local_obs(sim)
+        sim.step(np.ones(sim.n, dtype=int))
+
+
 def load_policy(path: str | None = None) -> SharedPolicy:
     """A trained shared policy; the default shipped one when ``path`` is None."""
     from rl.policy import load_policy as _load
@@ -68,4 +89,5 @@ __all__ = [
     "fly_stop",
     "load_policy",
     "parallel_env",
+    "warm_up",
 ]

@@ -89,7 +89,7 @@ def solve_hybrid(
     try:  # loaded first, so that torch's import counts against the budget
         rl = importlib.import_module("rl")
         policy = _policy(rl, params.get("policy"))
-        _warm_up(rl, policy, instance)
+        _warm_up(rl, policy)
     except Exception as err:  # the plan is still returned, every sortie a counted fallback
         warnings.warn(f"hybrid: RL policy unavailable ({err}); all sorties fall back", stacklevel=2)
         rl, policy = None, None
@@ -191,19 +191,11 @@ def _or_stage(
     return solve_greedy(instance, time_limit=time_limit, seed=seed), errors
 
 
-def _warm_up(rl: Any, policy: Any, instance: Instance) -> None:
-    """Fly one customer once, so that the environment's compiled kernels are built now.
-
-    numba compiles them on first use (seconds on a fresh install, milliseconds once its
-    cache is on disk); done here, that time counts as loading and the OR stage gets less.
-    """
-    data = instance.planning
-    for p, stop in enumerate(data.stops):
-        if stop.customers:
-            pid = instance.parking_points[p].id
-            cid = instance.customers[stop.customers[0]].id
-            rl.fly_stop(policy, instance, pid, instance.trucks[0].drones, [cid], retries=0)
-            return
+def _warm_up(rl: Any, policy: Any) -> None:
+    """Have numba compile the environment now: the time then counts as loading."""
+    warm = getattr(rl, "warm_up", None)
+    if warm is not None:
+        warm(getattr(policy, "options", None))
 
 
 def _policy(rl: Any, spec: Any) -> Any:

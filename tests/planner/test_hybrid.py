@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import importlib.util
 import sys
+import time
 import types
 from dataclasses import dataclass
 from pathlib import Path
@@ -94,6 +95,23 @@ def test_flown_sorties_replace_shortest_ones(monkeypatch: pytest.MonkeyPatch) ->
         or result.info["balance_fallbacks"]
     )
     assert result.claimed_score == evaluate(inst, result.solution).score
+
+
+def test_kernels_are_built_while_loading(monkeypatch: pytest.MonkeyPatch) -> None:
+    """rl.warm_up runs once, before the first flight, and its time counts as loading."""
+    inst = _instance("paper-s")
+    calls = _fake_rl(monkeypatch, _detour(1.0))
+    warmed: list[int] = []
+
+    def warm_up(options: Any = None) -> None:
+        warmed.append(len(calls))
+        time.sleep(0.3)
+
+    sys.modules["rl"].warm_up = warm_up  # type: ignore[attr-defined]
+    result = solve_hybrid(inst, time_limit=2.0, seed=0, params=FAST)
+    assert warmed == [0]
+    assert calls
+    assert result.info["rl_load_s"] >= 0.3
 
 
 def test_rule_breaking_flights_fall_back(monkeypatch: pytest.MonkeyPatch) -> None:
