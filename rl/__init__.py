@@ -35,11 +35,16 @@ _LAZY_ENV = ("DroneStopEnv", "DroneStopParallelEnv", "parallel_env")
 
 
 def __getattr__(name: str) -> Any:
+    """The environment classes, imported on first access (PEP 562)."""
     if name in _LAZY_ENV:
         import rl.env
 
         return getattr(rl.env, name)
     raise AttributeError(f"module 'rl' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *_LAZY_ENV])
 
 
 def warm_up(options: EnvOptions | None = None) -> None:

@@ -112,6 +112,11 @@ class EnvOptions:
     damping: float = 0.25
     reward: RewardConfig = field(default_factory=RewardConfig)
 
+    def __post_init__(self) -> None:
+        # the sensors look along the compass directions of the 8-direction action set
+        if not 0 <= self.n_rays <= 8:
+            raise InputError("must be between 0 and 8", field="n_rays", id="EnvOptions")
+
     @property
     def dt_min(self) -> float:
         """Minutes per step."""

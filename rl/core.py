@@ -79,6 +79,12 @@ class DroneSim:
         Simulation options.
     record
         Keep each sortie's flown polyline (used by :func:`rl.fly.fly_stop`).
+
+    Notes
+    -----
+    The state arrays (``pos``, ``vel``, ``status``, ``G``, ``W`` ...) are updated in place
+    by the compiled step: copy one to keep it across steps, and assign into it
+    (``sim.pos[:] = ...``) rather than rebinding it.
     """
 
     def __init__(self, layout: Layout, options: EnvOptions, record: bool = False) -> None:

@@ -30,6 +30,7 @@ Schedules = dict[tuple[int, int], Queues]
 
 
 def _rest(state: RouteState, v: int, i: int, n: int, shift: float) -> float:
+    """Value of stops ``i .. n-1`` of route ``v`` shifted by ``shift`` (0 past the end)."""
     return state.segment_value(v, i, n, shift) if i < n else 0.0
 
 

@@ -46,7 +46,7 @@ from planner.solvers.hybrid_flights import (
 OR_METHODS = ("mcts", "heuristic", "greedy")
 #: Bounds on the OR stage's share of the time limit, and the expected seconds of flying
 #: one sortie (measured with the shipped policy and the compiled environment on 2 CPU
-#: cores: 0.001-0.003 s, 2026-12-12; about 2x margin).
+#: cores: 0.001-0.0032 s, 2026-12-12; a 1.25-4x margin).
 OR_SHARE_MIN, OR_SHARE_MAX = 0.25, 0.8
 RL_SECONDS_PER_SORTIE = 0.004
 _MODULES = {

@@ -170,7 +170,9 @@ def solve_heuristic(
     default_score = score
     schedules: Schedules = {}
     if params.get("schedules", True):
-        score, schedules = polish_schedules(data, best, deadline=started + time_limit)
+        # with an iteration budget the run must not depend on the clock
+        end = math.inf if max_iter is not None else started + time_limit
+        score, schedules = polish_schedules(data, best, deadline=end)
     solution = build_solution(data, best, method="heuristic", schedules=schedules)
     return make_result(
         instance,

@@ -129,13 +129,17 @@ def solve_mcts(
     info["default_schedule_score"] = score
     schedules: Schedules = {}
     if params.get("schedules", True):
-        score, schedules = polish_schedules(data, routes, deadline=started + time_limit)
+        # with an iteration budget the run must not depend on the clock
+        end = math.inf if max_iter is not None else started + time_limit
+        score, schedules = polish_schedules(data, routes, deadline=end)
     info["polished_stops"] = len(schedules)
     solution = build_solution(data, routes, method="mcts", schedules=schedules)
     if mip is not None and mip.evaluation.score > score + 1e-9:
+        # default_schedule_score / polished_stops then describe the search's plan
         solution = replace(mip.solution, method="mcts")
         score = mip.evaluation.score
         info["returned"] = "mip warm start"
+        history.append((time.perf_counter() - started, score))
     info.update(
         polished=search.polished,
         tree_nodes=search.nodes,
@@ -200,8 +204,8 @@ def _try_mip(
         return None
     routes = routes_of(data, result.solution)
     state = RouteState(data, routes)
-    if state.violation() > FEASIBLE_EPS:
-        return None
-    # the MIP may schedule stops differently: the search continues from the score of its
-    # routes with default schedules, and the MIP's own plan is kept for the end
-    return state.score(), routes, result
+    # The MIP may schedule stops differently: the search continues from the score of its
+    # routes with default schedules (-inf when only the MIP's schedules balance them), and
+    # the MIP's own plan is kept for the end.
+    score = state.score() if state.violation() <= FEASIBLE_EPS else -math.inf
+    return score, routes, result

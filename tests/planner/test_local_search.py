@@ -52,6 +52,7 @@ def test_heuristic_is_exact_deterministic_and_beats_greedy() -> None:
     assert a.evaluation.feasible
     assert a.claimed_score == pytest.approx(a.score, rel=1e-9, abs=1e-9)
     assert a.solution.routes == b.solution.routes
+    assert a.solution.sorties == b.solution.sorties  # the stop schedules chosen at the end
     assert a.score >= solve_greedy(inst, time_limit=1.0).score - 1e-9
     assert a.iterations == 40
     scores = [s for _, s in a.history]

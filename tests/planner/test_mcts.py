@@ -4,13 +4,17 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
+import time
 
 import pytest
 
 from planner.generate import generate, preset_config
 from planner.instance import Instance
-from planner.plan import plan_objective
+from planner.plan import build_solution, plan_objective
+from planner.result import make_result
+from planner.routing.schedules import polish_schedules
 from planner.solvers import solve
+from planner.solvers.local_search import routes_of
 
 BUDGET = {"max_iterations": 25, "warm_iterations": 8}
 
@@ -52,6 +56,7 @@ def test_mcts_is_deterministic_for_a_seed_and_exact() -> None:
     a = solve(inst, "mcts", time_limit=60, seed=11, params=BUDGET)
     b = solve(inst, "mcts", time_limit=60, seed=11, params=BUDGET)
     assert a.solution.routes == b.solution.routes
+    assert a.solution.sorties == b.solution.sorties  # the stop schedules chosen at the end
     assert a.score == b.score
     assert a.iterations == BUDGET["max_iterations"]
     assert a.claimed_score == pytest.approx(a.score, rel=1e-9, abs=1e-9)
@@ -70,15 +75,31 @@ def test_mcts_never_returns_worse_than_its_warm_start(seed: int) -> None:
     assert scores == sorted(scores)
 
 
-def test_mcts_is_never_below_its_mip_warm_start() -> None:
-    # On this instance the MIP's stop schedules beat every route with default schedules.
+def test_mcts_returns_its_mip_warm_start_when_that_scores_more(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """A MIP plan whose own stop schedules beat every default-schedule plan is kept."""
     inst = generate(preset_config("paper-s"), 3)
-    params = {"schedules": False, "mip_share": 0.8}
-    result = solve(inst, "mcts", time_limit=8.0, seed=0, params=params)
-    assert result.info["default_schedule_score"] < result.info["mip_score"] - 1e-6
-    assert result.score >= result.info["mip_score"] - 1e-9
+    data = inst.planning
+    searched = solve(inst, "heuristic", time_limit=5, seed=0, params={"schedules": False})
+    routes = routes_of(data, searched.solution)
+    score, schedules = polish_schedules(data, routes)
+    assert schedules and score > searched.score + 1e-6  # the stand-in MIP plan is better
+    stand_in = make_result(
+        inst,
+        build_solution(data, routes, method="mip", schedules=schedules),
+        method="mip",
+        seed=0,
+        started=time.perf_counter(),
+        claimed_score=score,
+    )
+    monkeypatch.setattr("planner.solvers.mip.solve_mip", lambda *a, **k: stand_in)
+    result = solve(inst, "mcts", time_limit=2.0, seed=0, params={"schedules": False})
+    assert result.info["mip_score"] == stand_in.score
     assert result.info["returned"] == "mip warm start"
-    assert result.evaluation.feasible
+    assert result.score == pytest.approx(stand_in.score, rel=1e-12)
+    assert result.solution.method == "mcts"
+    assert result.history[-1][1] == result.score
 
 
 def test_mcts_is_anytime_under_the_clock() -> None:

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 import rl
+from planner.errors import InputError
 from rl.config import EnvOptions
 from rl.core import FLYING
 from rl.obs import local_size
@@ -40,3 +42,19 @@ def test_unmasked_policy_input_still_has_mask_bits() -> None:
     env = rl.DroneStopEnv("paper-s", seed=0, options=EnvOptions(action_mask=False))
     obs, info = env.reset(seed=0)
     assert np.array_equal(obs[:, -9:], info["action_mask"])
+
+
+def test_more_rays_than_compass_directions_is_an_input_error() -> None:
+    with pytest.raises(InputError, match="n_rays"):
+        EnvOptions(n_rays=12)
+    env = rl.parallel_env("paper-s", seed=0, options=EnvOptions(n_rays=4))
+    obs, _ = env.reset(seed=0)
+    assert obs["drone_0"].shape == (local_size(EnvOptions(n_rays=4)),)
+
+
+def test_warm_up_compiles_the_step_and_observation_kernels() -> None:
+    from rl import kernels_obs, kernels_sim
+
+    rl.warm_up()
+    assert kernels_sim.step.signatures
+    assert kernels_obs.local_obs.signatures
