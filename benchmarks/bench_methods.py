@@ -109,7 +109,13 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def table(results: dict[str, Any]) -> list[dict[str, Any]]:
-    """Mean score per (instance, method, time point) over seeds."""
+    """Mean score per (instance, method, time point) over seeds.
+
+    For ``heuristic`` and ``mcts`` two rows: the final, evaluator-scored results of the
+    runs made with that time limit (10 s and 60 s), and ``<method> curve``, the best-so-far
+    of the longest run at every time point, which records the search's plans with default
+    stop schedules (the final schedule choice comes after it).
+    """
     rows = []
     runs = results["runs"]
     names = list(dict.fromkeys(r["instance"] for r in runs))
@@ -118,33 +124,36 @@ def table(results: dict[str, Any]) -> list[dict[str, Any]]:
             mine = [r for r in runs if r["instance"] == name and r["method"] == method]
             if not mine:
                 continue
-            row: dict[str, Any] = {
-                "instance": name,
-                "method": method,
-                "seeds": len({r["seed"] for r in mine}),
-            }
-            for t in POINTS:
-                vals = []
-                for seed in sorted({r["seed"] for r in mine}):
-                    runs_s = [r for r in mine if r["seed"] == seed]
-                    exact = [r for r in runs_s if r["limit"] == t]
-                    if method in ("greedy", "mip"):
-                        src = runs_s[0]
-                        vals.append(src["score"] if src["limit"] <= t else math.nan)
-                    elif exact:
-                        vals.append(exact[0]["score"])
-                    else:
-                        longest = max(runs_s, key=lambda r: r["limit"])
-                        vals.append(
-                            at(longest["history"], t) if longest["limit"] >= t else math.nan
-                        )
-                row[f"{t:g}s"] = (
-                    statistics.fmean(vals)
-                    if vals and not any(math.isnan(v) for v in vals)
-                    else math.nan
-                )
-            rows.append(row)
+            seeds = sorted({r["seed"] for r in mine})
+            kinds = ["final", "curve"] if method in ("heuristic", "mcts") else ["final"]
+            for kind in kinds:
+                row: dict[str, Any] = {
+                    "instance": name,
+                    "method": method if kind == "final" else f"{method} curve",
+                    "seeds": len(seeds),
+                }
+                for t in POINTS:
+                    vals = [_value(method, kind, [r for r in mine if r["seed"] == s], t)
+                            for s in seeds]  # fmt: skip
+                    row[f"{t:g}s"] = (
+                        statistics.fmean(vals)
+                        if vals and not any(math.isnan(v) for v in vals)
+                        else math.nan
+                    )
+                rows.append(row)
     return rows
+
+
+def _value(method: str, kind: str, runs_s: list[dict[str, Any]], t: float) -> float:
+    """One seed's score at time point ``t`` (NaN where that kind has none)."""
+    if method in ("greedy", "mip"):
+        return float(runs_s[0]["score"]) if runs_s[0]["limit"] <= t else math.nan
+    if kind == "final":
+        exact = [r for r in runs_s if r["limit"] == t]
+        return float(exact[0]["score"]) if exact else math.nan
+    longest = max(runs_s, key=lambda r: r["limit"])
+    # the last history point is the final (schedule-chosen) result: leave it out
+    return at(longest["history"][:-1], t) if longest["limit"] >= t else math.nan
 
 
 def markdown(rows: list[dict[str, Any]]) -> str:
@@ -169,8 +178,12 @@ def plot(rows: list[dict[str, Any]], path: Path) -> None:
             if r["instance"] != name:
                 continue
             ys = [r[f"{t:g}s"] for t in POINTS]
-            style = "--" if r["method"] in ("greedy", "mip") else "-o"
-            ax.plot(POINTS, ys, style, label=r["method"], markersize=3, color=COLORS[r["method"]])
+            method = r["method"].removesuffix(" curve")
+            if r["method"].endswith(" curve"):
+                ax.plot(POINTS, ys, "-", label=r["method"], color=COLORS[method], lw=1)
+                continue
+            style = "--" if method in ("greedy", "mip") else "o"
+            ax.plot(POINTS, ys, style, label=r["method"], markersize=5, color=COLORS[method])
         ax.set_xscale("log")
         ax.set_title(name)
         ax.set_xlabel("time limit (s)")
