@@ -18,7 +18,7 @@ import numpy as np
 import shapely
 from shapely import Polygon
 
-from rl import kernels
+from rl import kernels, kernels_graph
 
 Point = tuple[float, float]
 _EPS = kernels.EPS
@@ -174,7 +174,7 @@ class Geodesics:
         graph = np.where(blocked, np.inf, dist)
         np.fill_diagonal(graph, 0.0)
         if nv:
-            full = kernels.shortest_paths(graph)
+            full = kernels_graph.shortest_paths(graph)
             self.vt = full[:nv, nv:]  # vertex -> target
             self.tt = full[nv:, nv:]
         else:

@@ -13,42 +13,18 @@ policies see exactly the observations they were trained on.
 
 from __future__ import annotations
 
-import hashlib
 import math
-from itertools import chain
-from pathlib import Path
 
 import numpy as np
 from numba import njit
+
+from rl.kernel_cache import drop_stale_caches
 
 #: Tolerance of the separating-axis and inside tests (km): touching is not entering.
 EPS = 1e-9
 
 
-def _drop_stale_caches() -> None:
-    """Delete the cached kernels of this package when any ``rl/kernels*.py`` changed.
-
-    numba keys each cached function on its own source file only, but the step and
-    observation kernels compile these geometry functions into themselves: editing this
-    file alone would leave them running the old code. Best effort (read-only installs keep
-    their caches; numba then recompiles into its user cache as usual).
-    """
-    here = Path(__file__).resolve().parent
-    cache = here / "__pycache__"
-    try:
-        stamp = hashlib.sha1(b"".join(p.read_bytes() for p in sorted(here.glob("kernels*.py"))))
-        marker = cache / "kernels.stamp"
-        if marker.exists() and marker.read_text() == stamp.hexdigest():
-            return
-        for f in chain(cache.glob("kernels*.nbi"), cache.glob("kernels*.nbc")):
-            f.unlink(missing_ok=True)
-        cache.mkdir(exist_ok=True)
-        marker.write_text(stamp.hexdigest())
-    except OSError:
-        pass
-
-
-_drop_stale_caches()
+drop_stale_caches()
 
 
 @njit(cache=True)
@@ -315,33 +291,3 @@ def geodesics(
             px, py, targets, verts, tv, geom, dist[i], way[i], vis, d_v, blocked_v, blocked_t
         )
         segments_from(px, py, extra[i], geom, extra_blocked[i])
-
-
-@njit(cache=True)
-def shortest_paths(graph: np.ndarray) -> np.ndarray:
-    """All-pairs shortest path lengths of a dense graph (``inf`` = no edge, weights >= 0).
-
-    Dijkstra from every source with a linear scan for the next node, which beats a heap on
-    these small dense visibility graphs. Every distance is ``d[u] + w(u, v)`` of the
-    settled predecessor, as in any Dijkstra, so the values equal scipy's exactly.
-    """
-    n = graph.shape[0]
-    out = np.full((n, n), np.inf)
-    done = np.empty(n, dtype=np.bool_)
-    for s in range(n):
-        d = out[s]
-        d[s] = 0.0
-        done[:] = False
-        for _ in range(n):
-            u, best = -1, np.inf
-            for v in range(n):
-                if not done[v] and d[v] < best:
-                    u, best = v, d[v]
-            if u < 0:
-                break
-            done[u] = True
-            for v in range(n):
-                x = best + graph[u, v]
-                if x < d[v]:
-                    d[v] = x
-    return out

@@ -17,7 +17,7 @@ from scipy.sparse.csgraph import csgraph_from_dense, shortest_path
 from shapely import LineString, Polygon
 
 from planner.geometry import FlightGeometry
-from rl import kernels
+from rl import kernels_graph
 from rl.config import PAPER_SCENARIOS, EnvOptions
 from rl.core import DIRECTIONS, DONE, LOST, DroneSim
 from rl.geom import Geodesics, Obstacles
@@ -141,7 +141,7 @@ def test_shortest_paths_equal_scipy(n: int, seed: int, sparsity: float) -> None:
     graph[rng.random((n, n)) < sparsity] = np.inf
     np.fill_diagonal(graph, 0.0)
     want = shortest_path(csgraph_from_dense(graph, null_value=np.inf), method="D")
-    assert_array_equal(kernels.shortest_paths(graph), want)
+    assert_array_equal(kernels_graph.shortest_paths(graph), want)
 
 
 @settings(max_examples=300, deadline=None)
