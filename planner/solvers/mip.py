@@ -235,6 +235,9 @@ def _solver(limit: float, seed: int, workers: int, log: bool) -> cp_model.CpSolv
     # Probing with huge time domains can creep for seconds on tiny models.
     solver.parameters.presolve_probing_deterministic_time_limit = PROBING_DTIME
     solver.parameters.cp_model_probing_level = 0
+    # One graph_dec_lns task was seen to run 38.7 s of an 8.3 s limit on paper-m (CP-SAT's
+    # task timing log, 2026-12-12; 3 of ~25 runs overran so): leave that subsolver out.
+    solver.parameters.ignore_subsolvers.append("graph_dec_lns")
     return solver
 
 
