@@ -12,6 +12,7 @@ the shortest path bends only at obstacle vertices, so with the vertex-to-target 
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 
 import numpy as np
@@ -24,17 +25,27 @@ Point = tuple[float, float]
 _EPS = kernels.EPS
 
 
+@functools.cache
 def _next(k: int) -> np.ndarray:
     """Index of each vertex's successor around a ``k``-gon (``np.roll(range(k), -1)``)."""
-    return np.append(np.arange(1, k), 0) if k else np.zeros(0, dtype=int)
+    out = np.append(np.arange(1, k), 0) if k else np.zeros(0, dtype=int)
+    out.flags.writeable = False  # shared by every call
+    return out
 
 
 def _is_convex(poly: np.ndarray) -> bool:
-    nxt = _next(len(poly))
-    d = poly[nxt] - poly
-    cross = d[:, 0] * d[nxt, 1] - d[:, 1] * d[nxt, 0]
-    cross = cross[np.abs(cross) > 1e-12]
-    return bool(np.all(cross > 0) or np.all(cross < 0))
+    """Whether every turn around ``poly`` has one sign (collinear turns ignored).
+
+    Plain floats: the polygons have a handful of vertices, and numpy's per-call overhead
+    made this the largest part of an episode reset. The arithmetic is the same (edge
+    vectors, then their cross products), so the answer is too.
+    """
+    pts = poly.tolist()
+    k = len(pts)
+    d = [(pts[(i + 1) % k][0] - pts[i][0], pts[(i + 1) % k][1] - pts[i][1]) for i in range(k)]
+    cross = [d[i][0] * d[(i + 1) % k][1] - d[i][1] * d[(i + 1) % k][0] for i in range(k)]
+    cross = [c for c in cross if abs(c) > 1e-12]
+    return all(c > 0 for c in cross) or all(c < 0 for c in cross)
 
 
 def convex_pieces(polygons: Sequence[Sequence[Point]]) -> list[np.ndarray]:

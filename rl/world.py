@@ -43,10 +43,6 @@ def _rect(cx: float, cy: float, w: float, h: float) -> np.ndarray:
     )  # fmt: skip
 
 
-def _inside_rect(pts: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-    return np.all((pts > lo) & (pts < hi), axis=-1)
-
-
 def generate(cfg: ScenarioConfig, rng: np.random.Generator, options: EnvOptions) -> Layout:
     """A random layout for ``cfg``: normal customers, non-overlapping rectangular obstacles."""
     n_c = cfg.n_customers
@@ -59,28 +55,32 @@ def generate(cfg: ScenarioConfig, rng: np.random.Generator, options: EnvOptions)
         if 0.15 <= r <= cfg.customer_max_km:
             pts.append(p)
     customers = np.array(pts)
+    points = customers.tolist()
     rewards = cfg.customer_reward * np.clip(rng.normal(1.0, 0.2, size=n_c), 0.5, 1.5)
     truck = np.zeros(2)
-    rects: list[tuple[np.ndarray, np.ndarray]] = []
+    # Plain floats for the rectangle tests (a reset draws dozens of candidates; numpy's
+    # per-call overhead dominated); the same arithmetic, so the same layouts.
+    rects: list[tuple[float, float, float, float]] = []
     obstacles: list[np.ndarray] = []
+    tc, cc, g = TRUCK_CLEARANCE_KM, CUSTOMER_CLEARANCE_KM, OBSTACLE_GAP_KM
     tries = 0
     while len(obstacles) < cfg.n_obstacles and tries < 500:
         tries += 1
         rad = cfg.customer_max_km * 0.8 * np.sqrt(rng.uniform())
         ang = rng.uniform(0, 2 * np.pi)
-        w, h = rng.uniform(*cfg.obstacle_km, size=2)
-        c = np.array([rad * np.cos(ang), rad * np.sin(ang)])
-        half = np.array([w / 2, h / 2])
-        lo, hi = c - half, c + half
-        if _inside_rect(truck, lo - TRUCK_CLEARANCE_KM, hi + TRUCK_CLEARANCE_KM):
+        w, h = (float(x) for x in rng.uniform(*cfg.obstacle_km, size=2))
+        cx, cy = float(rad * np.cos(ang)), float(rad * np.sin(ang))
+        x0, y0, x1, y1 = cx - w / 2, cy - h / 2, cx + w / 2, cy + h / 2
+        if x0 - tc < 0.0 < x1 + tc and y0 - tc < 0.0 < y1 + tc:  # the truck is at (0, 0)
             continue
-        if _inside_rect(customers, lo - CUSTOMER_CLEARANCE_KM, hi + CUSTOMER_CLEARANCE_KM).any():
+        lx, ly, hx, hy = x0 - cc, y0 - cc, x1 + cc, y1 + cc
+        if any(lx < x < hx and ly < y < hy for x, y in points):
             continue
-        g = OBSTACLE_GAP_KM
-        if any(np.all((lo - g < h2) & (hi + g > l2)) for l2, h2 in rects):
+        if any(x0 - g < px1 and y0 - g < py1 and x1 + g > px0 and y1 + g > py0
+               for px0, py0, px1, py1 in rects):  # fmt: skip
             continue
-        rects.append((lo, hi))
-        obstacles.append(_rect(c[0], c[1], w, h))
+        rects.append((x0, y0, x1, y1))
+        obstacles.append(_rect(cx, cy, w, h))
     horizon = cfg.horizon_min or 2.0 * cfg.max_steps * options.dt_min
     return Layout(
         truck=truck,
