@@ -21,8 +21,8 @@ from rl import kernels_graph
 from rl.config import PAPER_SCENARIOS, EnvOptions
 from rl.core import DIRECTIONS, DONE, LOST, DroneSim
 from rl.geom import Geodesics, Obstacles
-from rl.kernels_obs import _nearest
 from rl.kernels_events import seg_point
+from rl.kernels_obs import _nearest
 from rl.world import make_layout
 
 #: A rectangle (binary-exact corners), a triangle, a concave L and a notched concave shape.
