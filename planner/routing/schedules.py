@@ -15,8 +15,10 @@ always a candidate, so the plan never gets worse.
 
 from __future__ import annotations
 
+import math
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -103,3 +105,25 @@ def polish_schedules(
         values[v] = prefix
     score = sum(values) - state.w_makespan * max(times) + state.constant
     return score, chosen
+
+
+def final_schedules(
+    data: PlanData,
+    routes: Sequence[Sequence[int]],
+    score: float,
+    params: Mapping[str, Any],
+    *,
+    started: float,
+    time_limit: float,
+    deterministic: bool,
+) -> tuple[float, Schedules]:
+    """The searches' last step: :func:`polish_schedules` on their best ``routes``.
+
+    ``params["schedules"] = False`` keeps the default schedules (``score`` unchanged). With
+    an iteration budget (``deterministic``) the pass ignores the clock, so that the result
+    does not depend on it; otherwise it stops at ``started + time_limit``.
+    """
+    if not params.get("schedules", True):
+        return score, {}
+    end = math.inf if deterministic else started + time_limit
+    return polish_schedules(data, routes, deadline=end)

@@ -32,7 +32,7 @@ import numpy as np
 from planner.instance import Instance
 from planner.plan import PlanData, build_solution
 from planner.result import SolveResult, make_result
-from planner.routing.schedules import Schedules, polish_schedules
+from planner.routing.schedules import final_schedules
 from planner.routing.search import FEASIBLE_EPS, local_search, neighbour_lists, perturb
 from planner.routing.state import RouteState
 from planner.solvers.greedy import solve_greedy
@@ -168,11 +168,10 @@ def solve_heuristic(
     if not balanced and greedy.evaluation.feasible:
         best, score = routes, greedy.evaluation.score
     default_score = score
-    schedules: Schedules = {}
-    if params.get("schedules", True):
-        # with an iteration budget the run must not depend on the clock
-        end = math.inf if max_iter is not None else started + time_limit
-        score, schedules = polish_schedules(data, best, deadline=end)
+    score, schedules = final_schedules(
+        data, best, score, params, started=started, time_limit=time_limit,
+        deterministic=max_iter is not None,
+    )  # fmt: skip
     solution = build_solution(data, best, method="heuristic", schedules=schedules)
     return make_result(
         instance,

@@ -16,7 +16,7 @@ The search alternates two phases until the time limit:
 
 So MCTS spends its time like the heuristic while that still improves, and on tree
 search once it has stagnated. Finally each stop of the best plan gets the schedule that
-suits its place in its route (:func:`planner.routing.schedules.polish_schedules`, as in
+suits its place in its route (:func:`planner.routing.schedules.final_schedules`, as in
 the heuristic). The result is never worse than the warm start, and a MIP warm start is
 returned as the MIP scheduled it when nothing beats it.
 
@@ -37,7 +37,7 @@ import numpy as np
 from planner.instance import Instance
 from planner.plan import PlanData, build_solution
 from planner.result import SolveResult, make_result
-from planner.routing.schedules import Schedules, polish_schedules
+from planner.routing.schedules import final_schedules
 from planner.routing.search import FEASIBLE_EPS
 from planner.routing.state import RouteState
 from planner.routing.tree import TreeSearch
@@ -127,11 +127,10 @@ def solve_mcts(
     if score < warm_s:
         score, routes = warm_s, warm_routes
     info["default_schedule_score"] = score
-    schedules: Schedules = {}
-    if params.get("schedules", True):
-        # with an iteration budget the run must not depend on the clock
-        end = math.inf if max_iter is not None else started + time_limit
-        score, schedules = polish_schedules(data, routes, deadline=end)
+    score, schedules = final_schedules(
+        data, routes, score, params, started=started, time_limit=time_limit,
+        deterministic=max_iter is not None,
+    )  # fmt: skip
     info["polished_stops"] = len(schedules)
     solution = build_solution(data, routes, method="mcts", schedules=schedules)
     if mip is not None and mip.evaluation.score > score + 1e-9:
