@@ -6,7 +6,7 @@ a few microseconds of call overhead, so they are plain loops compiled with numba
 (``cache=True``: compiled once per machine, then loaded from ``__pycache__``).
 
 The obstacle geometry travels as one tuple ``geom`` of arrays built by
-:class:`rl.geom.Obstacles` (see :func:`pack_geometry`). The arithmetic follows the numpy
+:class:`rl.geom.Obstacles` (its ``geom`` attribute). The arithmetic follows the numpy
 formulation it replaced operation by operation, so results are bit-identical: the shipped
 policies see exactly the observations they were trained on.
 """
