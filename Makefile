@@ -27,6 +27,7 @@ demo: setup
 lint: setup
 	$(BIN)/ruff format --check planner rl tests benchmarks
 	$(BIN)/ruff check planner rl tests benchmarks
+	$(BIN)/lint-imports
 
 typecheck: setup
 	$(BIN)/mypy

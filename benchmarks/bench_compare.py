@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from planner.comparison import compare
-from planner.comparison.summary import summarize
+from planner.comparison.statistics import summarize
 from planner.solvers import SOLVERS
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -34,7 +34,7 @@ METHODS = ["greedy", "heuristic", "mip", "mcts", "hybrid"]
 
 def _available(methods: list[str]) -> list[str]:
     if "hybrid" not in SOLVERS:  # until the registry lists it (serial runs only)
-        from planner.solvers.hybrid import solve_hybrid
+        from planner.solvers.hybrid.solver import solve_hybrid
 
         SOLVERS["hybrid"] = solve_hybrid
     return [m for m in methods if m in SOLVERS]
@@ -82,8 +82,8 @@ def rl_cost(full: Path) -> str:
 
 def rl_assign(time_limit: float, seeds: int) -> str:
     """Markdown: hybrid with the OR schedule's drone map vs the policy choosing drones."""
-    from planner.io import load_instance
-    from planner.solvers.hybrid import solve_hybrid
+    from planner.io.json_io import load_instance
+    from planner.solvers.hybrid.solver import solve_hybrid
 
     lines = [
         "| instance | seed | score, OR assignment | score, RL assignment | chosen |",

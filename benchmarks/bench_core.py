@@ -14,9 +14,9 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-from planner.evaluate import evaluate
-from planner.generate import generate, preset_config
-from planner.io import load_instance, save_instance
+from planner.evaluation.evaluator import evaluate
+from planner.instances.generate import generate, preset_config
+from planner.io.json_io import load_instance, save_instance
 from planner.solvers import solve
 
 ROOT = Path(__file__).resolve().parents[1]

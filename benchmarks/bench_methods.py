@@ -21,9 +21,10 @@ import time
 from pathlib import Path
 from typing import Any
 
-from planner.generate import generate, preset_config
-from planner.instance import Instance
-from planner.io import load_instance
+from planner.instances.generate import generate, preset_config
+from planner.io.json_io import load_instance
+from planner.model.instance import Instance
+from planner.planning.plan_data import plan_data
 from planner.solvers import solve
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -73,7 +74,7 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
                 "history": [[g.runtime_s, g.score]],
             }
         )
-        if inst.planning.n_parking <= args.mip_max:
+        if plan_data(inst).n_parking <= args.mip_max:
             m = solve(inst, "mip", time_limit=10, seed=0)
             results["runs"].append(
                 {

@@ -21,11 +21,11 @@ import subprocess
 import time
 from pathlib import Path
 
-from planner.generate import generate, preset_config
-from planner.io import load_instance
-from planner.result import Status
+from planner.instances.generate import generate, preset_config
+from planner.io.json_io import load_instance
 from planner.solvers.greedy import solve_greedy
-from planner.solvers.mip import solve_mip
+from planner.solvers.mip.solver import solve_mip
+from planner.solvers.result import Status
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -14,7 +14,7 @@ import argparse
 import tempfile
 import time
 
-from rl.train import TrainConfig, train
+from rl.training.train import TrainConfig, train
 
 
 def main() -> None:

@@ -9,7 +9,7 @@ Speed is agent-steps per second with uniform random actions (drawn ahead in one 
 every env, mpe2 included), one process, one thread, each row with its ratio to mpe2's
 simple_spread_v3 (N=3) measured in the same run. "core" is the simulation plus every
 drone's local observation; "parallel" is the PettingZoo ParallelEnv (dicts per agent);
-"vec" is the training VecEnv (:class:`rl.vec_env.DroneVecEnv`, ``[local | global]`` slot
+"vec" is the training VecEnv (:class:`rl.envs.vec_env.DroneVecEnv`, ``[local | global]`` slot
 observations, about 32 slots: ``32 // drones`` copies, at least one). The numba kernels are
 compiled (or loaded from their cache) before timing. ``--design`` flies the scripted
 controller with each action set and dynamics and reports delivered %, flight / shortest
@@ -24,14 +24,14 @@ import time
 
 import numpy as np
 
-from rl.config import PAPER_SCENARIOS, EnvOptions, ScenarioConfig
-from rl.core import DroneSim
-from rl.env import parallel_env
-from rl.evaluate import evaluate_controller
-from rl.obs import local_obs
-from rl.scripted import ScriptedController
-from rl.vec_env import DroneVecEnv
-from rl.world import make_layout
+from rl.agents.scripted import ScriptedController
+from rl.envs.drone_stop import parallel_env
+from rl.envs.vec_env import DroneVecEnv
+from rl.evaluation.tables import evaluate_controller
+from rl.sim.config import PAPER_SCENARIOS, EnvOptions, ScenarioConfig
+from rl.sim.drone_sim import DroneSim
+from rl.sim.observations import local_obs
+from rl.sim.world import make_layout
 
 
 class Actions:

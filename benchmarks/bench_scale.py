@@ -13,7 +13,8 @@ import argparse
 import dataclasses
 import time
 
-from planner.generate import generate, preset_config
+from planner.instances.generate import generate, preset_config
+from planner.planning.plan_data import plan_data
 from planner.solvers import solve
 
 
@@ -35,7 +36,7 @@ def main() -> None:
     t0 = time.perf_counter()
     inst = generate(cfg, 0)
     t1 = time.perf_counter()
-    inst.planning  # noqa: B018 - build the planning data, timed separately
+    plan_data(inst)
     t2 = time.perf_counter()
     result = solve(inst, args.method, time_limit=args.time_limit, seed=0)
     t3 = time.perf_counter()

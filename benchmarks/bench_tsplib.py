@@ -2,9 +2,9 @@
 
     .venv/bin/python benchmarks/bench_tsplib.py --seconds 10
 
-For each ``../shared/benchmarks/tsplib/*.tsp``: (1) the route improver of :mod:`planner.tsp`
+For each ``../shared/benchmarks/tsplib/*.tsp``: (1) the route improver of :mod:`planner.routing.tsp`
 on TSPLIB's own problem (the rounded EUC_2D matrix), and (2) ``-m heuristic`` on the
-:func:`planner.tsplib.import_tsplib` instance, whose objective is the true Euclidean
+:func:`planner.io.tsplib.import_tsplib` instance, whose objective is the true Euclidean
 length; both tours are measured with the rounded metric against the published optimum.
 """
 
@@ -14,9 +14,9 @@ import argparse
 import time
 from pathlib import Path
 
+from planner.io.tsplib import import_tsplib, read_tsplib_coords, tsplib_matrix, tsplib_tour_length
+from planner.routing.tsp import solve_tsp_tour
 from planner.solvers import solve
-from planner.tsp import solve_tsp_tour
-from planner.tsplib import import_tsplib, read_tsplib_coords, tsplib_matrix, tsplib_tour_length
 
 TSPLIB = Path(__file__).resolve().parents[1].parent / "shared" / "benchmarks" / "tsplib"
 

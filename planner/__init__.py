@@ -10,20 +10,20 @@ The library API::
     print(evaluate(instance, result.solution).to_dict())
 
 Solvers live in :data:`planner.solvers.SOLVERS`; scores come only from
-:func:`planner.evaluate.evaluate`.
+:func:`planner.evaluation.evaluator.evaluate`.
 """
 
 from __future__ import annotations
 
 from typing import Any
 
-from planner.errors import InputError
-from planner.evaluate import Evaluation, evaluate
-from planner.instance import Instance
-from planner.io import load_instance, load_solution, save_solution
-from planner.result import SolveResult, Status
-from planner.solution import Route, Solution, Sortie
+from planner.evaluation.evaluator import Evaluation, evaluate
+from planner.io.json_io import load_instance, load_solution, save_solution
+from planner.model.errors import InputError
+from planner.model.instance import Instance
+from planner.model.solution import Route, Solution, Sortie
 from planner.solvers import SOLVERS, solve
+from planner.solvers.result import SolveResult, Status
 
 __all__ = [
     "SOLVERS",

@@ -2,7 +2,7 @@
 
 ``import rl`` stays light (numpy, gymnasium): the environment classes load on first use
 (module ``__getattr__``), so that the ``planner`` CLI starts fast; torch and
-stable-baselines3 are imported only by :mod:`rl.train`, :mod:`rl.policy` and
+stable-baselines3 are imported only by :mod:`rl.training.train`, :mod:`rl.agents.policy` and
 :func:`load_policy`.
 """
 
@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING, Any
 
 import gymnasium
 
-from rl.config import (
+from rl.sim.config import (
     PAPER_SCENARIOS,
     EnvOptions,
     RewardConfig,
@@ -21,14 +21,14 @@ from rl.config import (
 )
 
 if TYPE_CHECKING:
-    from rl.env import DroneStopEnv, DroneStopParallelEnv, parallel_env
-    from rl.fly import FlownSortie
-    from rl.policy import SharedPolicy
+    from rl.agents.policy import SharedPolicy
+    from rl.bridge.fly_stop import FlownSortie
+    from rl.envs.drone_stop import DroneStopEnv, DroneStopParallelEnv, parallel_env
 
 GYM_ID = "TruckDrone/DroneStop-v0"
 
 if GYM_ID not in gymnasium.registry:
-    gymnasium.register(id=GYM_ID, entry_point="rl.env:DroneStopEnv")
+    gymnasium.register(id=GYM_ID, entry_point="rl.envs.drone_stop:DroneStopEnv")
 
 
 _LAZY_ENV = ("DroneStopEnv", "DroneStopParallelEnv", "parallel_env")
@@ -37,9 +37,9 @@ _LAZY_ENV = ("DroneStopEnv", "DroneStopParallelEnv", "parallel_env")
 def __getattr__(name: str) -> Any:
     """The environment classes, imported on first access (PEP 562)."""
     if name in _LAZY_ENV:
-        import rl.env
+        import rl.envs.drone_stop
 
-        return getattr(rl.env, name)
+        return getattr(rl.envs.drone_stop, name)
     raise AttributeError(f"module 'rl' has no attribute {name!r}")
 
 
@@ -56,9 +56,9 @@ def warm_up(options: EnvOptions | None = None) -> None:
     """
     import numpy as np
 
-    from rl.core import DroneSim
-    from rl.obs import local_obs
-    from rl.world import make_layout
+    from rl.sim.drone_sim import DroneSim
+    from rl.sim.observations import local_obs
+    from rl.sim.world import make_layout
 
     opt = options or EnvOptions()
     layout = make_layout(PAPER_SCENARIOS["paper-s"], np.random.default_rng(0), opt)
@@ -70,14 +70,14 @@ def warm_up(options: EnvOptions | None = None) -> None:
 
 def load_policy(path: str | None = None) -> SharedPolicy:
     """A trained shared policy; the default shipped one when ``path`` is None."""
-    from rl.policy import load_policy as _load
+    from rl.agents.policy import load_policy as _load
 
     return _load(path)
 
 
 def fly_stop(*args: Any, **kwargs: Any) -> list[FlownSortie]:
-    """Fly a real stop with a policy; see :func:`rl.fly.fly_stop`."""
-    from rl.fly import fly_stop as _fly
+    """Fly a real stop with a policy; see :func:`rl.bridge.fly_stop.fly_stop`."""
+    from rl.bridge.fly_stop import fly_stop as _fly
 
     return _fly(*args, **kwargs)
 

@@ -6,9 +6,17 @@ from pathlib import Path
 
 import pytest
 
-from planner.instance import Customer, DroneSpec, Instance, Objective, Obstacle, ParkingPoint, Truck
-from planner.io import load_instance, load_solution
-from planner.solution import Solution
+from planner.io.json_io import load_instance, load_solution
+from planner.model.instance import (
+    Customer,
+    DroneSpec,
+    Instance,
+    Objective,
+    Obstacle,
+    ParkingPoint,
+    Truck,
+)
+from planner.model.solution import Solution
 
 ROOT = Path(__file__).resolve().parents[1]
 SHARED = ROOT.parent / "shared"

@@ -8,6 +8,7 @@ It is also exported as :func:`planner.compare`.
 Importing this package is light (no matplotlib, no torch).
 """
 
-from planner.comparison.runner import DEFAULT_METHODS, Comparison, compare
+from planner.comparison.outcome import Comparison
+from planner.comparison.runner import DEFAULT_METHODS, compare
 
 __all__ = ["DEFAULT_METHODS", "Comparison", "compare"]

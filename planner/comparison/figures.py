@@ -16,10 +16,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from planner.evaluate import Evaluation, evaluate
-from planner.instance import Instance
-from planner.io import load_instance, load_solution
-from planner.solution import Solution
+from planner.evaluation.evaluator import Evaluation, evaluate
+from planner.io.json_io import load_instance, load_solution
+from planner.model.instance import Instance
+from planner.model.solution import Solution
 
 #: Resolution of the PNGs (the HTML report embeds them).
 DPI = 100
@@ -90,7 +90,7 @@ def route_maps(name: str, runs: Mapping[str, Run]) -> FigureFile:
     """One route map per method, side by side (three to a row)."""
     from matplotlib.figure import Figure
 
-    from planner.plotting import plot_routes
+    from planner.plotting.routes import plot_routes
 
     n = len(runs)
     cols = min(n, 3)
@@ -109,7 +109,7 @@ def gantt_charts(name: str, runs: Mapping[str, Run]) -> FigureFile:
     """One Gantt chart per method, stacked, on a shared time axis."""
     from matplotlib.figure import Figure
 
-    from planner.plotting import plot_gantt
+    from planner.plotting.routes import plot_gantt
 
     first = next(iter(runs.values())).instance
     lanes = len(first.trucks) + sum(t.drones for t in first.trucks)
@@ -129,7 +129,7 @@ def delivery_histogram(name: str, runs: Mapping[str, Run]) -> FigureFile:
     """Delivery-time distributions of all methods on shared bins."""
     from matplotlib.figure import Figure
 
-    from planner.plotting import plot_delivery_histogram
+    from planner.plotting.routes import plot_delivery_histogram
 
     fig = Figure(figsize=(8, 4.2), layout="constrained")
     plot_delivery_histogram({m: r.evaluation for m, r in runs.items()}, ax=fig.add_subplot())

@@ -51,7 +51,7 @@ def solution_name(instance: str, method: str, seed: int, time_limit: float) -> s
 
 @lru_cache(maxsize=16)
 def _instance(path: str, sha256: str) -> Any:
-    from planner.io import load_instance
+    from planner.io.json_io import load_instance
 
     return load_instance(path)
 
@@ -71,7 +71,7 @@ def _limit_torch() -> None:
 
 def run_job(job: Job) -> dict[str, Any]:
     """Solve one job, save its plan under ``solutions/`` and return its row."""
-    from planner.io import save_solution
+    from planner.io.json_io import save_solution
     from planner.solvers import solve
 
     if job.limit_threads and job.method == "hybrid":

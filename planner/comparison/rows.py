@@ -1,7 +1,7 @@
 """Result rows of a comparison: one per instance x method x seed, and ``results.csv``.
 
 A row holds the job's identity, every metric of
-:meth:`planner.evaluate.Evaluation.to_dict` (``route_min`` and ``violations`` as JSON),
+:meth:`planner.evaluation.evaluator.Evaluation.to_dict` (``route_min`` and ``violations`` as JSON),
 the solver status, bound and gap where known, the runtime and the hybrid planner's
 fallback counts. ``results.csv`` is appended one row at a time and flushed, so an
 interrupted batch keeps what it finished; :func:`read_rows` reads it back typed and
@@ -18,7 +18,7 @@ from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
-from planner.result import SolveResult
+from planner.solvers.result import SolveResult
 
 #: Columns of ``results.csv`` in order, with their types.
 COLUMN_TYPES: dict[str, str] = {

@@ -13,48 +13,16 @@ from __future__ import annotations
 import os
 import time
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from planner.comparison.jobs import Job, execute, file_sha256
+from planner.comparison.outcome import Comparison
 from planner.comparison.rows import RowLog, csv_text, read_rows, row_key
-from planner.io import write_json_atomic, write_text_atomic
+from planner.io.files import write_json_atomic, write_text_atomic
 
 #: Methods a comparison runs when none are named.
 DEFAULT_METHODS = ("greedy", "heuristic", "mip", "mcts", "hybrid")
-
-
-@dataclass
-class Comparison:
-    """The outcome of :func:`compare`.
-
-    Attributes
-    ----------
-    out_dir
-        Where everything was written.
-    rows
-        One row per job of this comparison (reused or computed), see
-        :mod:`planner.comparison.rows`.
-    computed, reused
-        How many jobs ran now and how many were taken from an earlier run.
-    files
-        The written files by role (``csv``, ``json``, ``markdown``, ``html``).
-    """
-
-    out_dir: Path
-    rows: list[dict[str, Any]]
-    computed: int
-    reused: int
-    files: dict[str, Path] = field(default_factory=dict)
-
-    def scores(self) -> dict[tuple[str, str], list[float]]:
-        """Scores per ``(instance, method)`` over seeds."""
-        out: dict[tuple[str, str], list[float]] = {}
-        for r in self.rows:
-            if r.get("score") is not None:
-                out.setdefault((r["instance"], r["method"]), []).append(float(r["score"]))
-        return out
 
 
 def compare(
@@ -102,7 +70,7 @@ def compare(
 
     unknown = [m for m in methods if m not in SOLVERS]
     if unknown:
-        from planner.errors import InputError
+        from planner.model.errors import InputError
 
         raise InputError(
             f"unknown method (choose from {', '.join(sorted(SOLVERS))})",
@@ -160,7 +128,7 @@ def compare(
     write_json_atomic(out / "results.json", {"meta": meta, "rows": rows})
     comparison.files["json"] = out / "results.json"
     if report:
-        from planner.comparison.report import write_reports
+        from planner.comparison.report.write import write_reports
 
         comparison.files.update(write_reports(comparison, meta))
     return comparison

@@ -2,7 +2,7 @@
 
 :class:`RouteState` holds a plan with per-route prefix data; a move is a list of
 *pieces* per changed truck (:mod:`planner.routing.moves`), priced exactly (to rounding)
-against :func:`planner.plan.plan_objective` in O(pieces) time in the common case.
+against :func:`planner.planning.plan_data.plan_objective` in O(pieces) time in the common case.
 """
 
 from planner.routing.moves import exchange, relocate, two_opt, two_opt_star

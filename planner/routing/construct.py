@@ -17,7 +17,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from planner.plan import PlanData
+from planner.planning.plan_data import PlanData
 from planner.routing.stops import StopTable, stop_tables
 
 #: The action that ends the current truck's route.

@@ -6,7 +6,8 @@ stop early in a route delays every later customer by its duration, so a shorter 
 pays off there even when it delivers its own customers a little later; the last stop
 only cares about its own deliveries. :func:`polish_schedules` walks each route once from
 the first stop, and gives each stop the candidate of its (duration, weighted offsets)
-Pareto set (:meth:`planner.plan.PlanData.pareto_schedules`) that maximises the plan's score
+Pareto set (:meth:`~planner.planning.plan_data.PlanData.pareto_schedules`) that maximises
+the plan's score
 with the stops before it already chosen and the stops after it on their defaults, which
 are shifted in time and priced by :meth:`RouteState.segment_value`. The reward clip, the
 makespan weight and the time balance are all priced exactly; the default schedule is
@@ -22,10 +23,10 @@ from typing import Any
 
 import numpy as np
 
-from planner.plan import PlanData
+from planner.planning.plan_data import PlanData
+from planner.planning.scheduling import Queues
 from planner.routing.search import FEASIBLE_EPS
 from planner.routing.state import RouteState
-from planner.scheduling import Queues
 
 #: (truck, parking point) -> queues that replace the default schedule.
 Schedules = dict[tuple[int, int], Queues]

@@ -17,7 +17,7 @@ from collections.abc import Iterable, Iterator
 
 import numpy as np
 
-from planner.plan import PlanData
+from planner.planning.plan_data import PlanData
 from planner.routing.moves import exchange, relocate, two_opt, two_opt_star
 from planner.routing.state import Changes, RouteState
 

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 
-from planner.plan import PlanData
+from planner.planning.plan_data import PlanData
 from planner.routing.stops import StopTable, stop_tables
 
 #: ``(truck, i, j, reversed)``: stops ``i .. j-1`` of that truck's current route.
@@ -74,7 +74,8 @@ class RouteState:
     """A plan under search: routes of every truck, their values and times.
 
     ``score`` is the spec's score with default stop schedules (equal to
-    :func:`planner.plan.plan_objective`); ``violation`` is how far the longest route is
+    :func:`~planner.planning.plan_data.plan_objective`); ``violation`` is how far the longest
+    route is
     above ``(1 + tol)`` times the shortest (0 when balanced or without the constraint).
     """
 

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner.plan import PlanData
+from planner.planning.plan_data import PlanData
 
 INF = float("inf")
 

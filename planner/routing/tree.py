@@ -18,7 +18,7 @@ import math
 
 import numpy as np
 
-from planner.plan import PlanData
+from planner.planning.plan_data import PlanData
 from planner.routing.construct import Builder, actions_of
 from planner.routing.search import FEASIBLE_EPS, changed_stops, local_search, neighbour_lists
 from planner.routing.state import RouteState

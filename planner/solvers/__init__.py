@@ -11,9 +11,9 @@ import importlib
 from collections.abc import Mapping
 from typing import Any, Protocol
 
-from planner.errors import InputError
-from planner.instance import Instance
-from planner.result import SolveResult
+from planner.model.errors import InputError
+from planner.model.instance import Instance
+from planner.solvers.result import SolveResult
 
 
 class Solver(Protocol):
@@ -37,10 +37,10 @@ def _lazy(module: str, function: str) -> Solver:
 
 SOLVERS: dict[str, Solver] = {
     "greedy": _lazy("planner.solvers.greedy", "solve_greedy"),
-    "mip": _lazy("planner.solvers.mip", "solve_mip"),
-    "heuristic": _lazy("planner.solvers.local_search", "solve_heuristic"),
+    "mip": _lazy("planner.solvers.mip.solver", "solve_mip"),
+    "heuristic": _lazy("planner.solvers.heuristic", "solve_heuristic"),
     "mcts": _lazy("planner.solvers.mcts", "solve_mcts"),
-    "hybrid": _lazy("planner.solvers.hybrid", "solve_hybrid"),
+    "hybrid": _lazy("planner.solvers.hybrid.solver", "solve_hybrid"),
 }
 
 DEFAULT_METHOD = "hybrid"

@@ -19,9 +19,9 @@ from typing import Any
 
 import numpy as np
 
-from planner.instance import Instance
-from planner.plan import PlanData, build_solution, plan_objective
-from planner.result import SolveResult, make_result
+from planner.model.instance import Instance
+from planner.planning.plan_data import PlanData, build_solution, plan_data, plan_objective
+from planner.solvers.result import SolveResult, make_result
 
 #: How many sweep start angles are tried.
 SWEEP_STARTS = 12
@@ -36,7 +36,7 @@ def solve_greedy(
 ) -> SolveResult:
     """Greedy plan; deterministic for a seed. ``params['sweep_starts']`` overrides 12."""
     started = time.perf_counter()
-    data = instance.planning
+    data = plan_data(instance)
     starts = int((params or {}).get("sweep_starts", SWEEP_STARTS))
     best: tuple[tuple[bool, float], list[list[int]]] | None = None
     for routes in _candidates(data, starts, seed):

@@ -2,10 +2,10 @@
 
 The search alternates two phases until the time limit:
 
-1. *Intensify*: the heuristic's iterated local search (:mod:`planner.solvers.local_search`)
+1. *Intensify*: the heuristic's iterated local search (:mod:`planner.solvers.heuristic`)
    from the incumbent, until it has gone ``patience`` rounds without a new best. The
    first incumbent is the greedy plan (or the MIP's plan on small instances, when
-   ``planner.solvers.mip`` exists and beats it, time-limited).
+   ``planner.solvers.mip.solver`` exists and beats it, time-limited).
 2. *Explore*: UCT over route construction (:class:`planner.routing.tree.TreeSearch`),
    seeded with the incumbent's action path as its first rollout; node = partial plan
    with the paper's per-truck state ``(parking point, score so far, clock)``, action =
@@ -34,15 +34,15 @@ from typing import Any
 
 import numpy as np
 
-from planner.instance import Instance
-from planner.plan import PlanData, build_solution
-from planner.result import SolveResult, make_result
+from planner.model.instance import Instance
+from planner.planning.plan_data import PlanData, build_solution, plan_data
 from planner.routing.schedules import final_schedules
 from planner.routing.search import FEASIBLE_EPS
 from planner.routing.state import RouteState
 from planner.routing.tree import TreeSearch
 from planner.solvers.greedy import solve_greedy
-from planner.solvers.local_search import IlsStats, iterated_local_search, routes_of
+from planner.solvers.heuristic import IlsStats, iterated_local_search, routes_of
+from planner.solvers.result import SolveResult, make_result
 
 DEFAULTS: dict[str, float] = {
     "patience": 150,
@@ -75,7 +75,7 @@ def solve_mcts(
     started = time.perf_counter()
     params = dict(params or {})
     opts = {k: float(params.get(k, v)) for k, v in DEFAULTS.items()}
-    data = instance.planning
+    data = plan_data(instance)
     deadline = started + 0.97 * time_limit
     max_iter = params.get("max_iterations")
     rounds = None if max_iter is None else int(opts["warm_iterations"])
@@ -191,11 +191,11 @@ def _start(
 def _try_mip(
     instance: Instance, data: PlanData, opts: dict[str, float], max_iter: Any, budget: float
 ) -> tuple[float, list[list[int]], SolveResult] | None:
-    """The MIP's plan on small instances, when ``planner.solvers.mip`` exists (else None)."""
+    """The MIP's plan on small instances, when ``planner.solvers.mip.solver`` exists (else None)."""
     if max_iter is not None or data.n_parking > opts["mip_max_parking"]:
         return None
     try:
-        from planner.solvers.mip import solve_mip
+        from planner.solvers.mip.solver import solve_mip
     except ImportError:
         return None
     result = solve_mip(instance, time_limit=max(0.5, opts["mip_share"] * budget), seed=0, params={})

@@ -2,8 +2,8 @@
 
 Enumerates every assignment of parking points to trucks, every visiting order, and
 every stop schedule (every split of a stop's customers into ordered drone queues),
-builds each plan with :func:`planner.plan.build_solution` and scores it with
-:func:`planner.evaluate.evaluate`. Exponential: tiny instances only.
+builds each plan with :func:`planner.planning.plan_data.build_solution` and scores it with
+:func:`planner.evaluation.evaluator.evaluate`. Exponential: tiny instances only.
 """
 
 from __future__ import annotations
@@ -11,12 +11,12 @@ from __future__ import annotations
 import itertools
 from collections.abc import Iterator
 
-from planner.evaluate import evaluate
-from planner.instance import Customer, DroneSpec, Instance, Objective, ParkingPoint, Truck
-from planner.plan import build_solution
-from planner.scheduling import Queues
-from planner.solution import Solution
-from planner.validation import validate_instance
+from planner.evaluation.evaluator import evaluate
+from planner.model.instance import Customer, DroneSpec, Instance, Objective, ParkingPoint, Truck
+from planner.model.solution import Solution
+from planner.model.validation import validate_instance
+from planner.planning.plan_data import build_solution, plan_data
+from planner.planning.scheduling import Queues
 
 
 def all_schedules(n: int, drones: int) -> list[Queues]:
@@ -41,7 +41,7 @@ def brute_force(instance: Instance) -> tuple[float | None, Solution | None]:
 
     Returns ``(None, None)`` when no plan meets the time balance.
     """
-    data = instance.planning
+    data = plan_data(instance)
     cache: dict[tuple[int, int], list[Queues]] = {}
     best: tuple[float, Solution] | None = None
     for routes in _route_sets(data.n_parking, data.n_trucks):
@@ -113,8 +113,8 @@ def stress(seconds: float, seed: int = 0) -> tuple[int, list[str]]:
 
     import numpy as np
 
-    from planner.bound import relaxation_bound
-    from planner.solvers.mip import solve_mip
+    from planner.solvers.mip.bound import relaxation_bound
+    from planner.solvers.mip.solver import solve_mip
 
     rng = np.random.default_rng(seed)
     started = time.perf_counter()
@@ -155,7 +155,7 @@ def stress(seconds: float, seed: int = 0) -> tuple[int, list[str]]:
                 and abs(res.claimed_score - res.score) <= tol
                 and res.bound is not None
                 and res.bound >= best - 1e-9
-                and relaxation_bound(inst.planning) >= best - 1e-9
+                and relaxation_bound(plan_data(inst)) >= best - 1e-9
             )
         if not ok:
             bad.append(f"{inst.name}: brute {best} mip {res.score} {res.status.value}")

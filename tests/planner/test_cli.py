@@ -11,7 +11,7 @@ import pytest
 
 from tests.conftest import DATA, ROOT, SPEC_EXAMPLES, needs_spec
 
-PLANNER = [sys.executable, "-m", "planner.cli"]
+PLANNER = [sys.executable, "-m", "planner.cli.main"]
 
 
 def run(*args: str | Path) -> subprocess.CompletedProcess[str]:
@@ -76,7 +76,7 @@ def test_bad_instance_exits_2_with_one_line(name):
 
 def test_every_invalid_file_exits_2(capsys: pytest.CaptureFixture[str]):
     # In-process through the console entry point (the subprocess path is covered above).
-    from planner.cli import main
+    from planner.cli.main import main
 
     for path in sorted((DATA / "invalid").glob("*.json")):
         assert main(["validate", str(path)]) == 2, path

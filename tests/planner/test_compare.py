@@ -15,12 +15,12 @@ import pytest
 
 from planner.comparison import compare
 from planner.comparison.rows import COLUMNS, read_rows
-from planner.generate import generate, preset_config
-from planner.instance import Instance
-from planner.io import load_solution, save_instance
-from planner.result import SolveResult
+from planner.instances.generate import generate, preset_config
+from planner.io.json_io import load_solution, save_instance
+from planner.model.instance import Instance
 from planner.solvers import SOLVERS
 from planner.solvers.greedy import solve_greedy
+from planner.solvers.result import SolveResult
 
 ROOT = Path(__file__).resolve().parents[2]
 CHROMIUM = Path("/usr/bin/chromium")
@@ -161,7 +161,7 @@ def test_failing_job_is_recorded_and_retried(
 
 
 def test_cli_compare(instances: list[str], tmp_path: Path) -> None:
-    from planner.cli import main
+    from planner.cli.main import main
 
     code = main(
         [

@@ -7,10 +7,10 @@ from dataclasses import replace
 
 from numpy.testing import assert_allclose
 
-from planner.evaluate import evaluate
-from planner.instance import Customer, Objective, Truck
-from planner.io import load_solution
-from planner.solution import Route, Solution, Sortie
+from planner.evaluation.evaluator import evaluate
+from planner.io.json_io import load_solution
+from planner.model.instance import Customer, Objective, Truck
+from planner.model.solution import Route, Solution, Sortie
 from tests.conftest import SPEC_EXAMPLES, WALL, line_instance
 
 

@@ -7,10 +7,10 @@ from dataclasses import replace
 
 import pytest
 
-from planner.evaluate import evaluate
-from planner.feasibility import ViolationLog, sortie_flight
-from planner.instance import Truck
-from planner.solution import Route, Solution, Sortie
+from planner.evaluation.evaluator import evaluate
+from planner.evaluation.feasibility import ViolationLog, sortie_flight
+from planner.model.instance import Truck
+from planner.model.solution import Route, Solution, Sortie
 from tests.conftest import WALL, line_instance
 from tests.planner.test_evaluate import plan
 

@@ -8,11 +8,11 @@ from pathlib import Path
 
 import pytest
 
-from planner.errors import InputError
-from planner.generate import PRESETS, GeneratorConfig, generate, preset_config
-from planner.instance import Instance
-from planner.io import instance_to_dict, load_instance, parse_instance
-from planner.validation import validate_instance
+from planner.instances.generate import PRESETS, GeneratorConfig, generate, preset_config
+from planner.io.json_io import instance_to_dict, load_instance, parse_instance
+from planner.model.errors import InputError
+from planner.model.instance import Instance
+from planner.model.validation import validate_instance
 
 INSTANCES = Path(__file__).resolve().parents[2] / "instances"
 PAPER = ("paper-s", "paper-m", "paper-l")

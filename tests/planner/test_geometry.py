@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 
-from planner.geometry import FlightGeometry, point_polyline_distance, polyline_length
+from planner.model.geometry import FlightGeometry, point_polyline_distance, polyline_length
 
 SQUARE = ((1.0, -1.0), (3.0, -1.0), (3.0, 1.0), (1.0, 1.0))
 

@@ -10,10 +10,11 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 
-from planner.evaluate import evaluate
-from planner.generate import generate, preset_config
-from planner.io import solution_to_dict
-from planner.solution import Solution
+from planner.evaluation.evaluator import evaluate
+from planner.instances.generate import generate, preset_config
+from planner.io.json_io import solution_to_dict
+from planner.model.solution import Solution
+from planner.planning.plan_data import plan_data
 from planner.solvers import solve
 from planner.solvers.greedy import repair_balance
 
@@ -99,7 +100,7 @@ def test_same_seed_gives_byte_identical_solution():
 
 def test_repair_reaches_balance_when_possible():
     inst = generate(replace(preset_config("paper-m"), balance_tolerance=0.05), 2)
-    data = inst.planning
+    data = plan_data(inst)
     lopsided = [list(range(data.n_parking)), []]
     repaired = repair_balance(data, lopsided)
     times = [data.route_time(v, r) for v, r in enumerate(repaired)]
@@ -108,7 +109,7 @@ def test_repair_reaches_balance_when_possible():
 
 
 def test_greedy_on_bundled_paper_instances_is_feasible():
-    from planner.io import load_instance
+    from planner.io.json_io import load_instance
     from tests.conftest import ROOT
 
     for name in ("paper-s", "paper-m", "paper-l"):

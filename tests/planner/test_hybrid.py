@@ -13,11 +13,11 @@ from typing import Any
 import numpy as np
 import pytest
 
-from planner.evaluate import evaluate
-from planner.instance import Instance
-from planner.io import load_instance
-from planner.solvers.hybrid import _or_stage, solve_hybrid
-from planner.solvers.hybrid_flights import shortest_sortie_path
+from planner.evaluation.evaluator import evaluate
+from planner.io.json_io import load_instance
+from planner.model.instance import Instance
+from planner.solvers.hybrid.flights import shortest_sortie_path
+from planner.solvers.hybrid.solver import _or_stage, solve_hybrid
 
 ROOT = Path(__file__).resolve().parents[2]
 FAST = {"or_method": "greedy"}
@@ -194,8 +194,11 @@ def test_rl_assign_reports_both_variants(monkeypatch: pytest.MonkeyPatch) -> Non
 
 # -- with the real RL stage ---------------------------------------------------------------
 def _real_policy() -> Any:
-    if importlib.util.find_spec("rl.fly") is None or importlib.util.find_spec("rl.policy") is None:
-        pytest.skip("rl.fly / rl.policy not available yet")
+    if (
+        importlib.util.find_spec("rl.bridge.fly_stop") is None
+        or importlib.util.find_spec("rl.agents.policy") is None
+    ):
+        pytest.skip("rl.bridge.fly_stop / rl.agents.policy not available yet")
     import rl
 
     try:
@@ -230,9 +233,9 @@ class HoverPolicy:
 
 
 def test_hovering_policy_falls_back_on_every_sortie() -> None:
-    if importlib.util.find_spec("rl.fly") is None:
-        pytest.skip("rl.fly not available yet")
-    from rl.config import EnvOptions
+    if importlib.util.find_spec("rl.bridge.fly_stop") is None:
+        pytest.skip("rl.bridge.fly_stop not available yet")
+    from rl.sim.config import EnvOptions
 
     hover = HoverPolicy(EnvOptions())
     inst = _instance("paper-s")
@@ -248,9 +251,12 @@ def test_hovering_policy_falls_back_on_every_sortie() -> None:
 @pytest.fixture(scope="module")
 def barely_trained(tmp_path_factory: pytest.TempPathFactory) -> str:
     """A policy trained for a few thousand steps: it flies, often badly."""
-    if importlib.util.find_spec("rl.train") is None or importlib.util.find_spec("rl.fly") is None:
-        pytest.skip("rl.train / rl.fly not available yet")
-    from rl.train import TrainConfig, train
+    if (
+        importlib.util.find_spec("rl.training.train") is None
+        or importlib.util.find_spec("rl.bridge.fly_stop") is None
+    ):
+        pytest.skip("rl.training.train / rl.bridge.fly_stop not available yet")
+    from rl.training.train import TrainConfig, train
 
     out = tmp_path_factory.mktemp("policy")
     cfg = TrainConfig(timesteps=2048, out=str(out), eval_every=10**9, eval_episodes=1,

@@ -7,8 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from planner.errors import InputError
-from planner.io import (
+from planner.io.json_io import (
     instance_to_dict,
     load_instance,
     load_solution,
@@ -16,6 +15,7 @@ from planner.io import (
     save_solution,
     solution_to_dict,
 )
+from planner.model.errors import InputError
 from tests.conftest import DATA, SPEC_EXAMPLES, needs_spec
 
 #: file -> (field named in the message, id named in the message or None)

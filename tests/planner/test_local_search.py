@@ -7,13 +7,14 @@ import dataclasses
 import numpy as np
 import pytest
 
-from planner.generate import generate, preset_config
-from planner.instance import Instance
+from planner.instances.generate import generate, preset_config
+from planner.model.instance import Instance
+from planner.planning.plan_data import plan_data
 from planner.routing import RouteState
 from planner.routing.search import FEASIBLE_EPS, local_search, neighbour_lists, perturb
 from planner.solvers import solve
 from planner.solvers.greedy import solve_greedy
-from planner.solvers.local_search import iterated_local_search, routes_of
+from planner.solvers.heuristic import iterated_local_search, routes_of
 
 
 def _instance(seed: int = 0, parking: int = 12, trucks: int = 2) -> Instance:
@@ -24,7 +25,7 @@ def _instance(seed: int = 0, parking: int = 12, trucks: int = 2) -> Instance:
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_local_search_keeps_a_feasible_start_feasible(seed: int) -> None:
     inst = _instance(seed, parking=16, trucks=3)
-    data = inst.planning
+    data = plan_data(inst)
     greedy = solve_greedy(inst, time_limit=1.0)
     assert greedy.evaluation.feasible
     state = RouteState(data, routes_of(data, greedy.solution))

@@ -8,13 +8,13 @@ import time
 
 import pytest
 
-from planner.generate import generate, preset_config
-from planner.instance import Instance
-from planner.plan import build_solution, plan_objective
-from planner.result import make_result
+from planner.instances.generate import generate, preset_config
+from planner.model.instance import Instance
+from planner.planning.plan_data import build_solution, plan_data, plan_objective
 from planner.routing.schedules import polish_schedules
 from planner.solvers import solve
-from planner.solvers.local_search import routes_of
+from planner.solvers.heuristic import routes_of
+from planner.solvers.result import make_result
 
 BUDGET = {"max_iterations": 25, "warm_iterations": 8}
 
@@ -25,7 +25,7 @@ def _tiny(seed: int, parking: int = 5) -> Instance:
 
 def _enumerate(instance: Instance) -> float:
     """Best balanced score over every truck assignment and order (default schedules)."""
-    data = instance.planning
+    data = plan_data(instance)
     n, v = data.n_parking, data.n_trucks
     best = -float("inf")
     for owner in itertools.product(range(v), repeat=n):
@@ -80,7 +80,7 @@ def test_mcts_returns_its_mip_warm_start_when_that_scores_more(
 ) -> None:
     """A MIP plan whose own stop schedules beat every default-schedule plan is kept."""
     inst = generate(preset_config("paper-s"), 3)
-    data = inst.planning
+    data = plan_data(inst)
     searched = solve(inst, "heuristic", time_limit=5, seed=0, params={"schedules": False})
     routes = routes_of(data, searched.solution)
     score, schedules = polish_schedules(data, routes)
@@ -93,7 +93,7 @@ def test_mcts_returns_its_mip_warm_start_when_that_scores_more(
         started=time.perf_counter(),
         claimed_score=score,
     )
-    monkeypatch.setattr("planner.solvers.mip.solve_mip", lambda *a, **k: stand_in)
+    monkeypatch.setattr("planner.solvers.mip.solver.solve_mip", lambda *a, **k: stand_in)
     result = solve(inst, "mcts", time_limit=2.0, seed=0, params={"schedules": False})
     assert result.info["mip_score"] == stand_in.score
     assert result.info["returned"] == "mip warm start"

@@ -6,13 +6,14 @@ import pytest
 from numpy.testing import assert_allclose
 from ortools.sat.python import cp_model
 
-from planner.bound import relaxation_bound, score_upper_bound
-from planner.instance import Instance, Objective
-from planner.result import Status
+from planner.model.instance import Instance, Objective
+from planner.planning.plan_data import plan_data
 from planner.solvers import solve
-from planner.solvers.mip import solve_mip
-from planner.solvers.mip_candidates import build_candidates
-from planner.solvers.mip_model import MipModel
+from planner.solvers.mip.bound import relaxation_bound
+from planner.solvers.mip.candidates import build_candidates
+from planner.solvers.mip.model import MipModel
+from planner.solvers.mip.solver import score_upper_bound, solve_mip
+from planner.solvers.result import Status
 from tests.planner.brute_force import brute_force, tiny_instance
 
 CASES = {
@@ -39,7 +40,7 @@ def _check(inst: Instance) -> None:
     assert_allclose(res.score, best, rtol=1e-9, atol=1e-9)
     assert_allclose(res.claimed_score, res.score, rtol=1e-9, atol=1e-9)
     assert res.bound is not None and res.bound >= best - 1e-9
-    assert relaxation_bound(inst.planning) >= best - 1e-9
+    assert relaxation_bound(plan_data(inst)) >= best - 1e-9
 
 
 @pytest.mark.parametrize("name", sorted(CASES))
@@ -67,7 +68,7 @@ def test_binding_balance(seed: int) -> None:
 def test_balance_needs_a_longer_stop() -> None:
     """Only a non-Pareto (longer) stop schedule meets the balance: Pareto-only misses it."""
     inst = tiny_instance(2, balance=0.05, objective=Objective(1, 0.02, 0.1, 0), customers=(1, 3))
-    data = inst.planning
+    data = plan_data(inst)
     model = MipModel(data, build_candidates(data, same_duration=False), padding=False)
     solver = cp_model.CpSolver()
     solver.parameters.num_workers = 1

@@ -10,11 +10,12 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from planner.errors import InputError
-from planner.generate import generate, preset_config
-from planner.instance import Customer, DroneSpec, Instance, Obstacle, ParkingPoint, Truck
-from planner.io import load_instance, save_instance
-from planner.placement import geometric_median, place_parking_points, weiszfeld
+from planner.instances.generate import generate, preset_config
+from planner.instances.placement import geometric_median, place_parking_points, weiszfeld
+from planner.io.json_io import load_instance, save_instance
+from planner.model.errors import InputError
+from planner.model.instance import Customer, DroneSpec, Instance, Obstacle, ParkingPoint, Truck
+from planner.planning.plan_data import plan_data
 
 
 def _check_placed(inst: Instance) -> None:
@@ -63,7 +64,7 @@ def test_placement_without_parking_points(tmp_path: Path) -> None:
     res = place_parking_points(loaded)
     assert res.flight_km_before is None
     _check_placed(res.instance)
-    assert res.instance.planning.n_parking == len(res.instance.parking_points)
+    assert plan_data(res.instance).n_parking == len(res.instance.parking_points)
 
 
 def _ring_instance(obstacle: bool) -> Instance:

@@ -11,17 +11,17 @@ matplotlib.use("Agg")
 import pytest
 from matplotlib.collections import LineCollection, PolyCollection
 
-from planner.evaluate import Evaluation, evaluate
-from planner.generate import generate, preset_config
-from planner.instance import Instance
-from planner.plotting import (
+from planner.evaluation.evaluator import Evaluation, evaluate
+from planner.instances.generate import generate, preset_config
+from planner.model.instance import Instance
+from planner.model.solution import Route, Solution, Sortie
+from planner.plotting.routes import (
     plot_delivery_histogram,
     plot_gantt,
     plot_routes,
     save_axes_png,
     save_route_plot,
 )
-from planner.solution import Route, Solution, Sortie
 
 
 def _round_robin(instance: Instance, method: str = "round-robin") -> Solution:

@@ -12,10 +12,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from planner.evaluate import evaluate
-from planner.generate import generate, preset_config
-from planner.instance import Instance, Objective, Truck
-from planner.plan import build_solution, plan_objective
+from planner.evaluation.evaluator import evaluate
+from planner.instances.generate import generate, preset_config
+from planner.model.instance import Instance, Objective, Truck
+from planner.planning.plan_data import build_solution, plan_data, plan_objective
 from planner.routing import RouteState, exchange, relocate, two_opt, two_opt_star
 from planner.routing.construct import Builder, actions_of
 from planner.routing.search import local_search, neighbour_lists, perturb
@@ -90,7 +90,7 @@ def _close(a: float, b: float) -> bool:
 @given(seed=st.integers(0, 10**6))
 def test_move_prices_equal_full_evaluation(kind: str, seed: int) -> None:
     inst = _instance(kind)
-    data = inst.planning
+    data = plan_data(inst)
     rng = random.Random(seed)
     state = RouteState(data, _random_routes(rng, data.n_parking, data.n_trucks))
     assert _close(state.score(), plan_objective(data, state.stops())[0])
@@ -115,7 +115,7 @@ def test_move_prices_equal_full_evaluation(kind: str, seed: int) -> None:
 
 def test_local_search_improves_and_stays_exact() -> None:
     inst = _instance("mixed")
-    data = inst.planning
+    data = plan_data(inst)
     rng = np.random.default_rng(0)
     state = RouteState(data, _random_routes(random.Random(1), data.n_parking, data.n_trucks))
     before = state.score()
@@ -130,7 +130,7 @@ def test_local_search_improves_and_stays_exact() -> None:
 
 def test_builder_replays_a_plan_and_scores_it() -> None:
     inst = _instance("mixed")
-    data = inst.planning
+    data = plan_data(inst)
     routes = _random_routes(random.Random(2), data.n_parking, data.n_trucks)
     routes[1] = routes[1] + routes[0]
     routes[0] = []
@@ -152,6 +152,6 @@ def test_single_truck_objective_without_customers() -> None:
         objective=Objective(reward=0.0, makespan=1.0),
         balance_tolerance=None,
     )
-    data = inst.planning
+    data = plan_data(inst)
     state = RouteState(data, [list(range(data.n_parking))])
     assert _close(state.score(), plan_objective(data, state.stops())[0])

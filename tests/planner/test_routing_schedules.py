@@ -10,9 +10,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from planner.evaluate import evaluate
-from planner.io import load_instance
-from planner.plan import build_solution, plan_objective
+from planner.evaluation.evaluator import evaluate
+from planner.io.json_io import load_instance
+from planner.planning.plan_data import build_solution, plan_data, plan_objective
 from planner.routing.schedules import polish_schedules
 from planner.routing.search import local_search, neighbour_lists
 from planner.routing.state import RouteState
@@ -26,7 +26,7 @@ PAPER_M = Path(__file__).parents[2] / "instances" / "paper-m.json"
 @given(seed=st.integers(0, 10**6))
 def test_polished_score_is_the_evaluators_and_never_worse(kind: str, seed: int) -> None:
     inst = _instance(kind)
-    data = inst.planning
+    data = plan_data(inst)
     routes = _random_routes(random.Random(seed), data.n_parking, data.n_trucks)
     default, balanced = plan_objective(data, routes)
     score, chosen = polish_schedules(data, routes)
@@ -42,7 +42,7 @@ def test_polished_score_is_the_evaluators_and_never_worse(kind: str, seed: int) 
 
 def test_polishing_improves_a_searched_plan_on_paper_m() -> None:
     inst = load_instance(PAPER_M)
-    data = inst.planning
+    data = plan_data(inst)
     state = RouteState(data, _random_routes(random.Random(0), data.n_parking, data.n_trucks))
     local_search(state, neighbour_lists(data, 12), np.random.default_rng(0))
     routes = state.stops()
@@ -54,7 +54,7 @@ def test_polishing_improves_a_searched_plan_on_paper_m() -> None:
 
 def test_polishing_past_the_deadline_keeps_the_defaults() -> None:
     inst = load_instance(PAPER_M)
-    data = inst.planning
+    data = plan_data(inst)
     routes = _random_routes(random.Random(3), data.n_parking, data.n_trucks)
     score, chosen = polish_schedules(data, routes, deadline=0.0)
     assert chosen == {}

@@ -8,7 +8,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from planner.scheduling import (
+from planner.planning.scheduling import (
     candidate_schedules,
     count_partitions,
     lpt_schedule,

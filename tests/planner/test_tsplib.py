@@ -7,10 +7,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from planner.errors import InputError
+from planner.io.tsplib import import_tsplib, read_tsplib_coords, tsplib_matrix, tsplib_tour_length
+from planner.model.errors import InputError
+from planner.routing.tsp import solve_tsp_tour
 from planner.solvers import solve
-from planner.tsp import solve_tsp_tour
-from planner.tsplib import import_tsplib, read_tsplib_coords, tsplib_matrix, tsplib_tour_length
 
 TSPLIB = Path(__file__).resolve().parents[2].parent / "shared" / "benchmarks" / "tsplib"
 
@@ -66,7 +66,7 @@ def test_errors_name_the_file(tmp_path: Path) -> None:
 
 
 def _gap(name: str, seconds: float) -> float:
-    """Gap of :mod:`planner.tsp` on TSPLIB's own (rounded-metric) problem."""
+    """Gap of :mod:`planner.routing.tsp` on TSPLIB's own (rounded-metric) problem."""
     optimum = _optima()[name]
     _, coords = read_tsplib_coords(TSPLIB / f"{name}.tsp")
     tour = solve_tsp_tour(tsplib_matrix(coords), time_limit=seconds, integer=True)

@@ -5,10 +5,10 @@ from __future__ import annotations
 import pytest
 import torch
 
-from planner.instance import DroneSpec
-from rl.config import EnvOptions, RewardConfig, StopScenario
-from rl.core import DroneSim
-from rl.world import from_stop
+from planner.model.instance import DroneSpec
+from rl.sim.config import EnvOptions, RewardConfig, StopScenario
+from rl.sim.drone_sim import DroneSim
+from rl.sim.world import from_stop
 
 torch.set_num_threads(1)
 

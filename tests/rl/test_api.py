@@ -11,7 +11,7 @@ from gymnasium.utils.env_checker import check_env
 from pettingzoo.test import parallel_api_test
 
 import rl
-from rl.obs import local_size
+from rl.sim.observations import local_size
 
 
 def test_parallel_api() -> None:

@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from planner.errors import InputError
-from rl.config import ScenarioConfig, resolve_scenario
-from rl.core import DONE, FLYING
-from rl.evaluate import evaluate_controller
-from rl.scripted import RandomController, ScriptedController, lpt
+from planner.model.errors import InputError
+from rl.agents.scripted import RandomController, ScriptedController, lpt
+from rl.evaluation.tables import evaluate_controller
+from rl.sim.config import ScenarioConfig, resolve_scenario
+from rl.sim.drone_sim import DONE, FLYING
 from tests.rl.conftest import make_sim
 
 

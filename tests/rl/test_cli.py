@@ -8,8 +8,8 @@ from pathlib import Path
 import typer
 from typer.testing import CliRunner
 
-from planner.errors import InputError
-from rl.cli import register
+from planner.model.errors import InputError
+from rl.commands import register
 
 KEYS = {
     "method",

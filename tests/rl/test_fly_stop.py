@@ -7,11 +7,11 @@ import math
 import pytest
 
 import rl
-from planner.errors import InputError
-from planner.evaluate import evaluate
-from planner.instance import Customer, DroneSpec, Instance, Obstacle, ParkingPoint, Truck
-from planner.solution import Route, Solution, Sortie
-from rl.fly import FlownSortie, fly_stop
+from planner.evaluation.evaluator import evaluate
+from planner.model.errors import InputError
+from planner.model.instance import Customer, DroneSpec, Instance, Obstacle, ParkingPoint, Truck
+from planner.model.solution import Route, Solution, Sortie
+from rl.bridge.fly_stop import FlownSortie, fly_stop
 
 
 def _instance() -> Instance:
@@ -32,7 +32,7 @@ def _instance() -> Instance:
 
 
 @pytest.fixture(scope="module")
-def policy() -> rl.policy.SharedPolicy:  # type: ignore[name-defined]
+def policy() -> rl.agents.policy.SharedPolicy:  # type: ignore[name-defined]
     return rl.load_policy()
 
 
@@ -108,7 +108,7 @@ def test_fly_stop_reports_failures() -> None:
 def test_fly_stop_delivered_but_lost_is_a_failure() -> None:
     import dataclasses
 
-    from planner.instance import Customer
+    from planner.model.instance import Customer
 
     inst = dataclasses.replace(_instance(), obstacles=(), customers=(Customer("e", 5.5, 5.0),))
     flown = fly_stop(_Always(4), inst, "p0", 1, ["e"], retries=0)  # type: ignore[arg-type]

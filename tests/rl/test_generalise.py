@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import json
 
-from rl.config import ScenarioConfig
-from rl.evaluate import evaluate_controller
-from rl.policy import POLICY_DIR, load_policy
-from rl.scripted import PolicyController
+from rl.agents.policy import POLICY_DIR, load_policy
+from rl.agents.scripted import PolicyController
+from rl.evaluation.tables import evaluate_controller
+from rl.sim.config import ScenarioConfig
 
 BIG = ScenarioConfig("n20", 20, 30, 5, 300, customer_sigma_km=1.2)
 

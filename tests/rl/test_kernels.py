@@ -1,7 +1,7 @@
-"""The compiled kernels against independent oracles (shapely, planner.geometry, scipy, numpy).
+"""The compiled kernels against independent oracles (shapely, planner.model.geometry, scipy, numpy).
 
 Segment tests and rays are checked against shapely, geodesic distances against the
-planner's own visibility-graph Dijkstra (:class:`planner.geometry.FlightGeometry`), the
+planner's own visibility-graph Dijkstra (:class:`planner.model.geometry.FlightGeometry`), the
 all-pairs Dijkstra against scipy, the nearest-k selection against a stable numpy argsort.
 """
 
@@ -16,14 +16,14 @@ from numpy.testing import assert_allclose, assert_array_equal
 from scipy.sparse.csgraph import csgraph_from_dense, shortest_path
 from shapely import LineString, Polygon
 
-from planner.geometry import FlightGeometry
-from rl import kernels_graph
-from rl.config import PAPER_SCENARIOS, EnvOptions
-from rl.core import DIRECTIONS, DONE, LOST, DroneSim
-from rl.geom import Geodesics, Obstacles
-from rl.kernels_events import seg_point
-from rl.kernels_obs import _nearest
-from rl.world import make_layout
+from planner.model.geometry import FlightGeometry
+from rl.sim.config import PAPER_SCENARIOS, EnvOptions
+from rl.sim.drone_sim import DIRECTIONS, DONE, LOST, DroneSim
+from rl.sim.geometry import Geodesics, Obstacles
+from rl.sim.kernels import graph as kernels_graph
+from rl.sim.kernels.events import seg_point
+from rl.sim.kernels.observations import _nearest
+from rl.sim.world import make_layout
 
 #: A rectangle (binary-exact corners), a triangle, a concave L and a notched concave shape.
 POLYGONS = [

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 import rl
-from planner.errors import InputError
-from rl.config import EnvOptions
-from rl.core import FLYING
-from rl.obs import local_size
+from planner.model.errors import InputError
+from rl.sim.config import EnvOptions
+from rl.sim.drone_sim import FLYING
+from rl.sim.observations import local_size
 
 
 def test_four_direction_action_set() -> None:
@@ -53,7 +53,8 @@ def test_more_rays_than_compass_directions_is_an_input_error() -> None:
 
 
 def test_warm_up_compiles_the_step_and_observation_kernels() -> None:
-    from rl import kernels_obs, kernels_sim
+    from rl.sim.kernels import observations as kernels_obs
+    from rl.sim.kernels import step as kernels_sim
 
     rl.warm_up()
     assert kernels_sim.step.signatures

@@ -7,10 +7,10 @@ import pytest
 import torch as th
 from stable_baselines3 import PPO
 
-from rl.config import PAPER_SCENARIOS, EnvOptions
-from rl.obs import local_size
-from rl.policy import MappoPolicy, SharedPolicy
-from rl.vec_env import DroneVecEnv
+from rl.agents.policy import MappoPolicy, SharedPolicy
+from rl.envs.vec_env import DroneVecEnv
+from rl.sim.config import PAPER_SCENARIOS, EnvOptions
+from rl.sim.observations import local_size
 
 
 def _model(critic: str) -> PPO:

@@ -7,7 +7,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from rl.core import DONE, FLYING, LOADING, LOST, READY
+from rl.sim.drone_sim import DONE, FLYING, LOADING, LOST, READY
 from tests.rl.conftest import QUIET, make_sim
 
 E, N, W, HOVER = 4, 1, 3, 0

@@ -8,12 +8,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import rl.train
-from planner.errors import InputError
-from rl.config import EnvOptions
-from rl.obs import local_size
-from rl.policy import load_policy
-from rl.train import TrainConfig, plot_curve, train
+import rl.training.train
+from planner.model.errors import InputError
+from rl.agents.policy import load_policy
+from rl.sim.config import EnvOptions
+from rl.sim.observations import local_size
+from rl.training.train import TrainConfig, plot_curve, train
 
 
 def _cfg(out: Path, timesteps: int, **kw: object) -> TrainConfig:
@@ -62,7 +62,7 @@ def test_ctrl_c_saves_checkpoint(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
     def interrupted(self: object, *args: object, **kwargs: object) -> None:
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(rl.train.PPO, "learn", interrupted)
+    monkeypatch.setattr(rl.training.train.PPO, "learn", interrupted)
     out = tmp_path / "run"
     res = train(_cfg(out, 2048, final_eval_episodes=0))
     assert res.interrupted

@@ -6,10 +6,10 @@ import dataclasses
 
 import numpy as np
 
-from rl.config import PAPER_SCENARIOS, EnvOptions
-from rl.core import DONE
-from rl.obs import global_size, local_size
-from rl.vec_env import DroneVecEnv
+from rl.envs.vec_env import DroneVecEnv
+from rl.sim.config import PAPER_SCENARIOS, EnvOptions
+from rl.sim.drone_sim import DONE
+from rl.sim.observations import global_size, local_size
 
 S = PAPER_SCENARIOS["paper-s"]
 

@@ -1,0 +1,278 @@
+"""The ``planner`` command line: a thin layer over the library API.
+
+Exit status: 0 success, 2 bad input or arguments (one line on stderr, no
+traceback), 3 no feasible plan (the best infeasible one is still written).
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import sys
+from collections.abc import Callable
+from dataclasses import replace
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+from rich.console import Console
+
+from planner.model.errors import InputError
+
+app = typer.Typer(
+    name="planner",
+    help="Truck–drone last-mile delivery planner: solve, evaluate, generate, compare.",
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+    add_completion=False,
+)
+console = Console()
+EXIT_INFEASIBLE = 3
+
+
+def _command(name: str | None = None) -> Callable[[Callable[..., int]], Callable[..., None]]:
+    """Register a command whose InputError becomes one stderr line and exit status 2."""
+
+    def decorate(fn: Callable[..., int]) -> Callable[..., None]:
+        @functools.wraps(fn)
+        def run(*args: Any, **kwargs: Any) -> None:
+            try:
+                code = fn(*args, **kwargs)
+            except InputError as err:
+                print(f"error: {err}", file=sys.stderr)
+                raise typer.Exit(2) from None
+            if code:
+                raise typer.Exit(code)
+
+        app.command(name)(run)
+        return run
+
+    return decorate
+
+
+def _method_help() -> str:
+    from planner.solvers import SOLVERS
+
+    return "Method: " + ", ".join(sorted(SOLVERS))
+
+
+@_command()
+def solve(
+    instance: Annotated[Path, typer.Argument(help="Instance JSON file.")],
+    method: Annotated[str | None, typer.Option("-m", "--method", help=_method_help())] = None,
+    time_limit: Annotated[float, typer.Option("--time-limit", help="Seconds.")] = 10.0,
+    seed: Annotated[int, typer.Option("--seed")] = 0,
+    output: Annotated[
+        Path | None, typer.Option("-o", "--output", help="Write the solution JSON.")
+    ] = None,
+    plot: Annotated[Path | None, typer.Option("--plot", help="Write a route map PNG.")] = None,
+    policy: Annotated[Path | None, typer.Option("--policy", help="RL policy (hybrid).")] = None,
+    rl_assign: Annotated[
+        bool, typer.Option("--rl-assign", help="Let the policy pick drones (hybrid).")
+    ] = False,
+    as_json: Annotated[bool, typer.Option("--json", help="Print the evaluation as JSON.")] = False,
+) -> int:
+    """Solve an instance and print the evaluator's summary."""
+    from planner.cli.tables import result_table
+    from planner.io.json_io import load_instance, save_solution, solution_to_dict
+    from planner.solvers import DEFAULT_METHOD
+    from planner.solvers import solve as run_solve
+
+    inst = load_instance(instance)
+    params: dict[str, Any] = {}
+    if policy is not None:
+        params["policy"] = str(policy)
+    if rl_assign:
+        params["rl_assign"] = True
+    result = run_solve(
+        inst, method or DEFAULT_METHOD, time_limit=time_limit, seed=seed, params=params
+    )
+    # No wall-clock time in the file: the same seed must give a byte-identical solution.
+    extra = {
+        "status": result.status.value,
+        "bound": result.bound,
+        "metrics": result.evaluation.to_dict(),
+    }
+    solution = replace(result.solution, extra={**result.solution.extra, **extra})
+    if output is not None:
+        save_solution(solution, output)
+    if plot is not None:
+        from planner.plotting.routes import save_route_plot
+
+        save_route_plot(inst, solution, plot)
+    if as_json:
+        print(
+            json.dumps(
+                solution_to_dict(solution)["metrics"] | {"status": result.status.value}, indent=1
+            )
+        )
+    else:
+        console.print(result_table(result))
+        for v in result.evaluation.violations:
+            console.print(f"[red]violation[/] {v.code} {' '.join(v.ids)}: {v.message}")
+    return 0 if result.status.value in ("OPTIMAL", "FEASIBLE") else EXIT_INFEASIBLE
+
+
+@_command()
+def evaluate(
+    instance: Annotated[Path, typer.Argument(help="Instance JSON file.")],
+    solution: Annotated[Path, typer.Argument(help="Solution JSON file.")],
+    as_json: Annotated[
+        bool, typer.Option("--json", help="Print the spec's metrics as JSON.")
+    ] = False,
+) -> int:
+    """Score a solution with the spec's evaluator (exit 3 when it is infeasible)."""
+    from planner.cli.tables import evaluation_table
+    from planner.evaluation.evaluator import evaluate as run_evaluate
+    from planner.io.json_io import load_instance, load_solution
+
+    inst = load_instance(instance)
+    sol = load_solution(solution)
+    if sol.instance != inst.name:
+        print(
+            f"warning: {solution}: solution is for instance {sol.instance!r}, not {inst.name!r}",
+            file=sys.stderr,
+        )
+    ev = run_evaluate(inst, sol)
+    if as_json:
+        print(json.dumps(ev.to_dict(), indent=1))
+    else:
+        console.print(evaluation_table(ev))
+        for v in ev.violations:
+            console.print(f"[red]violation[/] {v.code} {' '.join(v.ids)}: {v.message}")
+    return 0 if ev.feasible else EXIT_INFEASIBLE
+
+
+@_command()
+def validate(instance: Annotated[Path, typer.Argument(help="Instance JSON file.")]) -> int:
+    """Check an instance against the spec; print a one-line verdict."""
+    from planner.io.json_io import load_instance
+
+    inst = load_instance(instance)
+    print(
+        f"{instance}: valid ({len(inst.trucks)} trucks, {len(inst.parking_points)} parking points, "
+        f"{len(inst.customers)} customers, {len(inst.obstacles)} obstacles)"
+    )
+    return 0
+
+
+@_command()
+def generate(
+    output: Annotated[Path, typer.Option("-o", "--output", help="Instance JSON to write.")],
+    preset: Annotated[
+        str, typer.Option("--preset", help="paper-s, paper-m, paper-l or tiny.")
+    ] = "paper-m",
+    seed: Annotated[int, typer.Option("--seed")] = 1,
+    trucks: Annotated[int | None, typer.Option("--trucks")] = None,
+    drones_per_truck: Annotated[int | None, typer.Option("--drones-per-truck")] = None,
+    parking_points: Annotated[int | None, typer.Option("--parking-points")] = None,
+    customers_per_stop: Annotated[
+        tuple[int, int] | None, typer.Option("--customers-per-stop", help="MIN MAX")
+    ] = None,
+    obstacles: Annotated[int | None, typer.Option("--obstacles")] = None,
+    area_km: Annotated[float | None, typer.Option("--area-km")] = None,
+) -> int:
+    """Generate an instance in the paper's setting."""
+    from planner.instances.generate import generate as run_generate
+    from planner.instances.generate import preset_config
+    from planner.io.json_io import save_instance
+
+    config = preset_config(preset)
+    knobs: dict[str, Any] = {
+        "trucks": trucks,
+        "drones_per_truck": drones_per_truck,
+        "parking_points": parking_points,
+        "customers_per_stop": customers_per_stop,
+        "obstacles": obstacles,
+        "area_km": area_km,
+    }
+    for name, value in knobs.items():
+        values = value if isinstance(value, tuple) else (value,)
+        if value is not None and any(v < 0 for v in values):
+            raise InputError(f"must be >= 0, got {value}", field=f"--{name.replace('_', '-')}")
+    config = replace(config, **{k: v for k, v in knobs.items() if v is not None})
+    inst = run_generate(config, seed)
+    save_instance(inst, output)
+    print(
+        f"wrote {output}: {len(inst.parking_points)} parking points, "
+        f"{len(inst.customers)} customers"
+    )
+    return 0
+
+
+@_command("import-tsplib")
+def import_tsplib(
+    tsp: Annotated[Path, typer.Argument(help="TSPLIB .tsp file.")],
+    output: Annotated[Path, typer.Option("-o", "--output", help="Instance JSON to write.")],
+) -> int:
+    """Convert a TSPLIB instance to the one-truck special case of the spec."""
+    from planner.io.json_io import save_instance
+    from planner.io.tsplib import import_tsplib as run_import
+
+    inst = run_import(tsp)
+    save_instance(inst, output)
+    print(f"wrote {output}: {len(inst.parking_points)} cities")
+    return 0
+
+
+@_command()
+def place(
+    instance: Annotated[Path, typer.Argument(help="Instance JSON (parking points optional).")],
+    output: Annotated[Path, typer.Option("-o", "--output", help="Instance JSON to write.")],
+    candidates: Annotated[
+        Path | None,
+        typer.Option("--candidates", help="JSON list of [x, y] street points to snap to."),
+    ] = None,
+    max_points: Annotated[int | None, typer.Option("--max-points")] = None,
+    seed: Annotated[int, typer.Option("--seed")] = 0,
+) -> int:
+    """Propose parking points for customers that have none (geometric-median SOCP)."""
+    from planner.instances.placement import place_parking_points
+    from planner.io.files import read_json
+    from planner.io.json_io import load_instance, save_instance
+
+    inst = load_instance(instance, require_reachable=False)
+    points = None
+    if candidates is not None:
+        raw = read_json(candidates)
+        if not isinstance(raw, list) or not all(
+            isinstance(p, list) and len(p) == 2 and all(isinstance(c, (int, float)) for c in p)
+            for p in raw
+        ):
+            raise InputError(
+                "must be a JSON list of [x, y] points", field="candidates", file=str(candidates)
+            )
+        points = [(float(p[0]), float(p[1])) for p in raw]
+    result = place_parking_points(inst, max_points=max_points, candidates=points, seed=seed)
+    save_instance(result.instance, output)
+    before = "—" if result.flight_km_before is None else f"{result.flight_km_before:.3f}"
+    print(
+        f"wrote {output}: {len(result.instance.parking_points)} parking points; "
+        f"total one-way flight km before {before}, after {result.flight_km_after:.3f}"
+    )
+    return 0
+
+
+def _register_stage_commands() -> None:
+    """Commands that live with their stage: RL training/evaluation and comparison reports."""
+    import planner.cli.compare
+    import rl.commands
+
+    rl.commands.register(app)
+    planner.cli.compare.register(app)
+
+
+_register_stage_commands()
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Console entry point; returns the exit status."""
+    try:
+        app(args=argv, prog_name="planner")
+    except SystemExit as exit_:
+        return exit_.code if isinstance(exit_.code, int) else (0 if exit_.code is None else 1)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

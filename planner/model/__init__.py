@@ -1,0 +1,11 @@
+"""The problem itself: instances, solutions and the rules every layer shares.
+
+``instance`` (the frozen :class:`~.instance.Instance` and its parts), ``solution``
+(routes and sorties), ``errors`` (:class:`~.errors.InputError`, the one error type for
+bad input), ``validation`` (the invariants an instance must satisfy), ``geometry``
+(obstacle-aware flight distances and paths), ``assignment`` (which parking point serves
+each customer: a model rule, because validation needs it to reject unreachable
+customers) and ``tolerances`` (every numeric tolerance of the model, in one place).
+
+May import: nothing else of :mod:`planner`, and nothing of :mod:`rl`.
+"""

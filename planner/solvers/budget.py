@@ -1,0 +1,77 @@
+"""Time budgets: one object that every search loop asks whether it may go on.
+
+Like PyVRP's ``MaxRuntime``, a :class:`Budget` is made once per solve from the time
+limit and handed down; loops call :meth:`Budget.done` (or read :meth:`Budget.left`)
+instead of comparing ``time.perf_counter()`` with a deadline float of their own. A budget
+can be split (:meth:`Budget.share`) so that a phase gets part of what is left, and it
+takes an injectable clock so that tests check it without sleeping.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+Clock = Callable[[], float]
+
+
+@dataclass(frozen=True)
+class Budget:
+    """A wall-clock budget of ``seconds`` from the moment it is made.
+
+    Attributes
+    ----------
+    seconds
+        The allowance; ``math.inf`` for no limit (an iteration budget stops the search).
+    clock
+        Seconds from an arbitrary origin; :func:`time.perf_counter` unless a test fakes it.
+    start
+        The clock's reading when the budget was made.
+    """
+
+    seconds: float
+    clock: Clock = field(default=time.perf_counter, repr=False, compare=False)
+    start: float = field(default=math.nan)
+
+    def __post_init__(self) -> None:
+        if not self.seconds >= 0:  # also rejects NaN
+            raise ValueError(f"a budget needs seconds >= 0, got {self.seconds}")
+        if math.isnan(self.start):
+            object.__setattr__(self, "start", self.clock())
+
+    @classmethod
+    def until(cls, deadline: float, clock: Clock = time.perf_counter) -> Budget:
+        """The budget that ends at the clock reading ``deadline``."""
+        now = clock()
+        return cls(max(0.0, deadline - now), clock, now)
+
+    @property
+    def deadline(self) -> float:
+        """The clock reading at which the budget runs out."""
+        return self.start + self.seconds
+
+    def elapsed(self) -> float:
+        """Seconds since the budget was made."""
+        return self.clock() - self.start
+
+    def left(self) -> float:
+        """Seconds left (never negative)."""
+        return max(0.0, self.deadline - self.clock())
+
+    def done(self) -> bool:
+        """Whether the budget has run out."""
+        return self.clock() >= self.deadline
+
+    def share(self, fraction: float, *, at_least: float = 0.0) -> Budget:
+        """A budget of ``fraction`` of what is left now (at least ``at_least`` seconds,
+        never more than is left)."""
+        if not 0.0 <= fraction <= 1.0:
+            raise ValueError(f"fraction must lie in [0, 1], got {fraction}")
+        left = self.left()
+        return Budget(min(left, max(at_least, fraction * left)), self.clock)
+
+    def sub(self, seconds: float) -> Budget:
+        """A budget of ``seconds`` from now, capped at what is left."""
+        return Budget(min(self.left(), max(0.0, seconds)), self.clock)

@@ -1,0 +1,279 @@
+"""The exact planner (``-m mip``): the whole model of the spec in OR-Tools CP-SAT.
+
+Per truck a circuit with optional parking-point nodes chooses its route, every parking
+point joins exactly one circuit, each visited stop picks one schedule from its exact
+candidate set (:func:`planner.planning.scheduling.candidate_schedules`), arrival times follow
+the arcs with equality (trucks never wait), each customer's reward decays linearly and
+is clipped at 0 with a max constraint, and the time balance is linearised. Times are
+integer ticks of ``1 / scale`` minutes; the integer model is a relaxation whose error
+``eps`` on every plan's score is bounded, and the near-optimal plans are re-timed in
+floating point so the returned plan is the true optimum (``docs/mip.md``).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Mapping
+from typing import Any
+
+import numpy as np
+from ortools.sat.python import cp_model
+
+from planner.model.instance import Instance
+from planner.planning.plan_data import PlanData, build_solution, plan_data
+from planner.planning.scheduling import Queues, schedule_times
+from planner.solvers.greedy import solve_greedy
+from planner.solvers.mip.bound import relaxation_bound
+from planner.solvers.mip.candidates import Candidates, Plan, build_candidates, plan_score
+from planner.solvers.mip.model import MipModel
+from planner.solvers.result import SolveResult, make_result
+
+#: Default CP-SAT workers: the project's machines have two cores.
+WORKERS = 2
+#: Most near-optimal plans re-timed in floating point by the polish step.
+POLISH_CAP = 200
+#: Deterministic-time cap of presolve probing.
+PROBING_DTIME = 0.05
+
+
+def solve_mip(
+    instance: Instance,
+    *,
+    time_limit: float = 60.0,
+    seed: int = 0,
+    params: Mapping[str, Any] | None = None,
+) -> SolveResult:
+    """Solve ``instance`` exactly (or anytime, within ``time_limit`` seconds).
+
+    Parameters
+    ----------
+    instance
+        A validated instance.
+    time_limit
+        Wall-clock seconds for the whole solve, greedy warm start included.
+    seed
+        CP-SAT's ``random_seed``.
+    params
+        ``workers`` (default 2), ``scale`` (ticks per minute, default automatic),
+        ``hint`` (default True), ``polish_cap`` (default 200), ``log`` (False),
+        ``same_duration`` (candidate mode, default automatic; False is inexact
+        under a binding balance and for tests only).
+
+    Returns
+    -------
+    SolveResult
+        Status OPTIMAL when proven, FEASIBLE with ``bound`` otherwise, INFEASIBLE when
+        the time balance cannot be met by any plan.
+    """
+    started = time.perf_counter()
+    opts = dict(params or {})
+    data = plan_data(instance)
+    greedy = solve_greedy(instance, time_limit=max(0.05, 0.05 * time_limit), seed=seed)
+    balanced = instance.balance_tolerance is not None and data.n_trucks >= 2
+    forced = opts.get("same_duration")
+    # Phase "pareto": Pareto schedules; under a time balance with padding as relaxation.
+    # Phase "full": one schedule per distinct duration, needed only when phase 1's optimum
+    # leans on padding (a longer stop) to meet the balance.
+    phases = [forced] if forced is not None else ([False, True] if balanced else [False])
+
+    def left() -> float:
+        return time_limit - (time.perf_counter() - started)
+
+    run = _Run(data, seed, opts, left)
+    info: dict[str, Any] = {}
+    cands = build_candidates(data, same_duration=phases[0])
+    relax = relaxation_bound(data, cands)
+    run.offer_greedy(cands, greedy)
+    for i, same in enumerate(phases):
+        if i:
+            cands = build_candidates(data, same_duration=same)
+        padding = balanced and not same and forced is None
+        model = MipModel(data, cands, scale=opts.get("scale"), padding=padding)
+        info.update(scale=model.scale, obj_scale=model.k, eps=model.eps)
+        info.update(exact_candidates=cands.exact, phase=i + 1, padding=padding)
+        info["candidates"] = sum(len(c) for c in cands.by_stop.values())
+        exact = cands.exact and (same or not balanced or padding)
+        t_phase = time.perf_counter()
+        done = run.phase(model, cands, exact, info)
+        info.setdefault("phase_s", []).append(round(time.perf_counter() - t_phase, 3))
+        if done or left() <= 0.05:
+            break
+    bound = relax if run.cp_bound is None else min(relax, run.cp_bound)
+    if run.proven and run.best is not None:
+        bound = run.best[0]
+    info["cp_bound"] = run.cp_bound
+    info["relaxation_bound"] = relax
+    if run.best is None:
+        return make_result(
+            instance,
+            greedy.solution,
+            method="mip",
+            seed=seed,
+            started=started,
+            proven_infeasible=run.infeasible,
+            bound=None if run.infeasible else bound,
+            info=info,
+        )
+    score, routes, queues = run.best
+    solution = build_solution(data, routes, method="mip", schedules=queues)
+    return make_result(
+        instance,
+        solution,
+        method="mip",
+        seed=seed,
+        started=started,
+        claimed_score=score,
+        proven_optimal=run.proven,
+        bound=bound,
+        info=info,
+    )
+
+
+Best = tuple[float, tuple[tuple[int, ...], ...], dict[tuple[int, int], Queues]]
+
+
+class _Run:
+    """State across phases: the best float-feasible plan, bounds, proofs."""
+
+    def __init__(
+        self, data: PlanData, seed: int, opts: dict[str, Any], left: Callable[[], float]
+    ) -> None:
+        self.data, self.seed, self.opts, self.left = data, seed, opts, left
+        self.best: Best | None = None
+        self.cp_bound: float | None = None
+        self.proven = self.infeasible = False
+        self.upper: tuple[float, float] | None = None  # (scaled objective cap, its scale)
+
+    def offer(self, cands: Candidates, plan: Plan) -> None:
+        score, ok = plan_score(self.data, cands, plan)
+        if not ok:
+            return
+        key = (score, _key(plan.routes))
+        if self.best is None or key > (self.best[0], _key(self.best[1])):
+            self.best = (score, plan.routes, plan.queues(cands))
+
+    def offer_greedy(self, cands: Candidates, greedy: SolveResult) -> None:
+        plan = _greedy_plan(self.data, cands, greedy)
+        if plan is not None and greedy.evaluation.feasible:
+            self.offer(cands, plan)
+
+    def hint_plan(self, cands: Candidates) -> Plan | None:
+        """The best plan so far in ``cands``' indices (schedules matched by timing)."""
+        if self.best is None:
+            return None
+        _, routes, queues = self.best
+        choice = {}
+        for (v, p), q in queues.items():
+            dur, off = schedule_times(
+                self.data.stops[p].flight_min, self.data.instance.drone.handling_min, q
+            )
+            for i, c in enumerate(cands.of(v, p)):
+                if abs(c.duration - dur) < 1e-12 and np.allclose(
+                    c.offsets, off, rtol=0, atol=1e-12
+                ):
+                    choice[(v, p)] = i
+        return Plan(routes, choice)
+
+    def phase(self, model: MipModel, cands: Candidates, exact: bool, info: dict[str, Any]) -> bool:
+        """Solve one model; True when the result is final (proven, infeasible or out of time)."""
+        hint = self.hint_plan(cands)
+        if self.opts.get("hint", True) and hint is not None:
+            model.hint(hint)
+        if self.upper is not None and self.upper[1] == model.k * model.scale:
+            # phase 1's bound, widened by the rounding error of both models
+            width = math.ceil(2 * model.eps * model.k * model.scale) + 1
+            model.model.add(model.objective <= math.ceil(self.upper[0]) + width)
+        for _round in range(5):
+            if self.left() <= 0.05:
+                return True
+            workers = int(self.opts.get("workers", WORKERS))
+            solver = _solver(self.left(), self.seed, workers, bool(self.opts.get("log")))
+            status = solver.solve(model.model)
+            info["cp_status"] = solver.status_name(status)
+            if status == cp_model.INFEASIBLE:
+                # model is a relaxation of the remaining plans: nothing better exists
+                self.infeasible = self.best is None and exact
+                self.proven = self.best is not None and exact
+                return True
+            if status not in (cp_model.OPTIMAL, cp_model.FEASIBLE):
+                return True
+            j_star = round(solver.objective_value)
+            if exact:  # the model is a relaxation of the problem: its bound is valid
+                b = model.score_of(solver.best_objective_bound) + model.eps
+                self.cp_bound = b if self.cp_bound is None else min(self.cp_bound, b)
+            found = [model.extract(solver)]
+            if status == cp_model.OPTIMAL and self.left() > 0.05:
+                cap = int(self.opts.get("polish_cap", POLISH_CAP))
+                found += model.enumerate_window(j_star, self.left(), cap)
+            for plan in found:
+                self.offer(cands, plan)
+            if status != cp_model.OPTIMAL:
+                return True
+            target = model.score_of(j_star) - model.eps - 1e-12
+            if self.best is not None and self.best[0] >= target:
+                self.proven = exact and not model.window_capped
+                return True
+            if model.padding:  # the optimum needs a longer stop: go to the full model
+                self.upper = (float(solver.best_objective_bound), model.k * model.scale)
+                return False
+            model.forbid([p for p in found if not plan_score(self.data, cands, p)[1]])
+        return False
+
+
+def _key(routes: tuple[tuple[int, ...], ...]) -> tuple[Any, ...]:
+    """Deterministic tie-break between plans of equal score (smaller routes first)."""
+    return tuple(tuple(-p for p in r) for r in routes)
+
+
+def _solver(limit: float, seed: int, workers: int, log: bool) -> cp_model.CpSolver:
+    solver = cp_model.CpSolver()
+    solver.parameters.max_time_in_seconds = max(0.01, limit)
+    solver.parameters.random_seed = seed
+    solver.parameters.num_workers = workers
+    solver.parameters.log_search_progress = log
+    # Probing with huge time domains can creep for seconds on tiny models.
+    solver.parameters.presolve_probing_deterministic_time_limit = PROBING_DTIME
+    solver.parameters.cp_model_probing_level = 0
+    # One graph_dec_lns task was seen to run 38.7 s of an 8.3 s limit on paper-m (CP-SAT's
+    # task timing log, 2026-12-12; 3 of ~25 runs overran so): leave that subsolver out.
+    solver.parameters.ignore_subsolvers.append("graph_dec_lns")
+    return solver
+
+
+def _greedy_plan(data: PlanData, cands: Candidates, greedy: SolveResult) -> Plan | None:
+    """The greedy plan as routes and candidate indices (its LPT schedules are candidates)."""
+    inst = data.instance
+    routes: list[list[int]] = [[] for _ in inst.trucks]
+    for r in greedy.solution.routes:
+        routes[inst.truck_index[r.truck]] = [inst.parking_index[p] for p in r.stops]
+    choice: dict[tuple[int, int], int] = {}
+    for v, route in enumerate(routes):
+        for p in route:
+            idx = cands.default_index.get((int(data.drones[v]), p))
+            if idx is None:
+                return None
+            choice[(v, p)] = idx
+    return Plan(tuple(tuple(r) for r in routes), choice)
+
+
+def score_upper_bound(instance: Instance, time_limit: float = 10.0, seed: int = 0) -> float:
+    """The tighter of :func:`~.bound.relaxation_bound` and the MIP's proven bound.
+
+    Parameters
+    ----------
+    instance
+        A validated instance.
+    time_limit
+        Seconds for the MIP; ``0`` gives the relaxation bound alone.
+    """
+    started = time.perf_counter()
+    data = plan_data(instance)
+    cands = build_candidates(data)
+    bound = relaxation_bound(data, cands)
+    left = time_limit - (time.perf_counter() - started)
+    if left > 0.1:
+        result = solve_mip(instance, time_limit=left, seed=seed, params={})
+        if result.bound is not None:
+            bound = min(bound, result.bound)
+    return bound

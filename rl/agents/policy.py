@@ -1,0 +1,258 @@
+"""The shared actor-critic (MAPPO-style centralised critic) and the inference wrapper.
+
+Slot observations are ``[local | global]``. :class:`MappoPolicy` gives the actor a feature
+extractor that keeps only the local part, and the critic one that keeps ``[local | global]``
+(``critic="central"``) or only the local part (``critic="local"``, IPPO). Both inputs go
+through a LayerNorm; the last ``n_actions`` local entries are the action mask, applied to the
+actor's logits when ``use_mask`` is set.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.distributions import Distribution
+from stable_baselines3.common.policies import ActorCriticPolicy
+from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
+from stable_baselines3.common.type_aliases import PyTorchObs
+from torch import nn
+
+from rl.sim.config import EnvOptions, RewardConfig
+
+POLICY_DIR = Path(__file__).resolve().parents[1] / "policies"
+DEFAULT_POLICIES = ("mixed", "paper-s")
+_NEG = -1e8
+
+
+class SliceExtractor(BaseFeaturesExtractor):
+    """Keeps ``obs[:, start:stop]``."""
+
+    def __init__(self, observation_space: spaces.Box, start: int, stop: int) -> None:
+        super().__init__(observation_space, stop - start)
+        self.start, self.stop = start, stop
+
+    def forward(self, observations: th.Tensor) -> th.Tensor:
+        """Network forward pass (see the class docstring)."""
+        return observations[:, self.start : self.stop]
+
+
+def _mlp(n_in: int, hidden: int) -> nn.Sequential:
+    return nn.Sequential(
+        nn.LayerNorm(n_in), nn.Linear(n_in, hidden), nn.Tanh(), nn.Linear(hidden, hidden), nn.Tanh()
+    )
+
+
+class ActorCriticNets(nn.Module):
+    """Separate actor and critic MLPs on inputs of different sizes."""
+
+    def __init__(self, actor_in: int, critic_in: int, hidden: int, critic_hidden: int) -> None:
+        super().__init__()
+        self.policy_net = _mlp(actor_in, hidden)
+        self.value_net = _mlp(critic_in, critic_hidden)
+        self.latent_dim_pi = hidden
+        self.latent_dim_vf = critic_hidden
+
+    def forward(self, features: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
+        """Network forward pass (see the class docstring)."""
+        return self.forward_actor(features), self.forward_critic(features)
+
+    def forward_actor(self, features: th.Tensor) -> th.Tensor:
+        """Actor latent from the actor's features."""
+        return self.policy_net(features)
+
+    def forward_critic(self, features: th.Tensor) -> th.Tensor:
+        """Critic latent from the critic's features."""
+        return self.value_net(features)
+
+
+class MappoPolicy(ActorCriticPolicy):
+    """Actor on the local observation; critic on the global state (or local, for IPPO).
+
+    Extra keyword arguments: ``local_dim`` (length of the local part), ``n_actions``,
+    ``critic`` (``"central"`` or ``"local"``), ``use_mask``, ``hidden``, ``critic_hidden``.
+    """
+
+    def __init__(
+        self,
+        *args: Any,
+        local_dim: int,
+        n_actions: int,
+        critic: str = "central",
+        use_mask: bool = True,
+        hidden: int = 64,
+        critic_hidden: int = 128,
+        **kwargs: Any,
+    ) -> None:
+        self.local_dim = local_dim
+        self.n_actions = n_actions
+        self.critic = critic
+        self.use_mask = use_mask
+        self.hidden = hidden
+        self.critic_hidden = critic_hidden
+        kwargs["share_features_extractor"] = False
+        super().__init__(*args, **kwargs)
+
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        data = super()._get_constructor_parameters()
+        data.update(
+            local_dim=self.local_dim,
+            n_actions=self.n_actions,
+            critic=self.critic,
+            use_mask=self.use_mask,
+            hidden=self.hidden,
+            critic_hidden=self.critic_hidden,
+        )
+        return data
+
+    def _build(self, lr_schedule: Any) -> None:
+        full = int(self.observation_space.shape[0])  # type: ignore[index]
+        box = self.observation_space
+        assert isinstance(box, spaces.Box)
+        self.pi_features_extractor = SliceExtractor(box, 0, self.local_dim)
+        stop = full if self.critic == "central" else self.local_dim
+        self.vf_features_extractor = SliceExtractor(box, 0, stop)
+        self.features_extractor = self.pi_features_extractor
+        super()._build(lr_schedule)
+
+    def _build_mlp_extractor(self) -> None:
+        critic_in = self.vf_features_extractor.features_dim
+        self.mlp_extractor = ActorCriticNets(  # type: ignore[assignment]
+            self.local_dim, critic_in, self.hidden, self.critic_hidden
+        )
+
+    def _masked_dist(self, latent_pi: th.Tensor, obs: th.Tensor) -> Distribution:
+        logits = self.action_net(latent_pi)
+        if self.use_mask:
+            mask = obs[:, self.local_dim - self.n_actions : self.local_dim] > 0.5
+            logits = th.where(mask, logits, th.full_like(logits, _NEG))
+        return self.action_dist.proba_distribution(action_logits=logits)  # type: ignore[call-arg]
+
+    def forward(
+        self, obs: th.Tensor, deterministic: bool = False
+    ) -> tuple[th.Tensor, th.Tensor, th.Tensor]:
+        """Network forward pass (see the class docstring)."""
+        obs = obs.float()
+        latent_pi = self.mlp_extractor.forward_actor(self.pi_features_extractor(obs))
+        latent_vf = self.mlp_extractor.forward_critic(self.vf_features_extractor(obs))
+        values = self.value_net(latent_vf)
+        dist = self._masked_dist(latent_pi, obs)
+        actions = dist.get_actions(deterministic=deterministic)
+        return actions, values, dist.log_prob(actions)
+
+    def evaluate_actions(
+        self, obs: PyTorchObs, actions: th.Tensor
+    ) -> tuple[th.Tensor, th.Tensor, th.Tensor | None]:
+        """Values, log-probabilities and entropy with the action mask applied."""
+        assert isinstance(obs, th.Tensor)
+        obs = obs.float()
+        latent_pi = self.mlp_extractor.forward_actor(self.pi_features_extractor(obs))
+        latent_vf = self.mlp_extractor.forward_critic(self.vf_features_extractor(obs))
+        dist = self._masked_dist(latent_pi, obs)
+        return self.value_net(latent_vf), dist.log_prob(actions), dist.entropy()
+
+    def get_distribution(self, obs: PyTorchObs) -> Distribution:
+        """The masked action distribution from the local part only."""
+        assert isinstance(obs, th.Tensor)
+        obs = obs.float()
+        latent_pi = self.mlp_extractor.forward_actor(self.pi_features_extractor(obs))
+        return self._masked_dist(latent_pi, obs)
+
+    def predict_values(self, obs: PyTorchObs) -> th.Tensor:
+        """Critic values of slot observations."""
+        assert isinstance(obs, th.Tensor)
+        latent_vf = self.mlp_extractor.forward_critic(self.vf_features_extractor(obs.float()))
+        return self.value_net(latent_vf)
+
+    def actor_logits(self, local_obs: th.Tensor) -> th.Tensor:
+        """Masked logits from local observations only (``(B, local_dim)``)."""
+        latent = self.mlp_extractor.forward_actor(local_obs[:, : self.local_dim])
+        logits = self.action_net(latent)
+        if self.use_mask:
+            mask = local_obs[:, self.local_dim - self.n_actions : self.local_dim] > 0.5
+            logits = th.where(mask, logits, th.full_like(logits, _NEG))
+        return logits
+
+
+class SharedPolicy:
+    """A trained shared policy for inference: ``act(obs_batch) -> actions``.
+
+    ``obs_batch`` is ``(B, local_dim)`` (one row per drone, any number of drones) or the
+    training layout ``(B, local_dim + global_dim)``; only the local part is read.
+    """
+
+    def __init__(
+        self, policy: MappoPolicy, options: EnvOptions, meta: dict[str, Any] | None = None
+    ) -> None:
+        self.policy = policy.eval()
+        self.options = options
+        self.meta = meta or {}
+        self.local_dim = policy.local_dim
+        self._rng = np.random.default_rng(0)
+
+    def seed(self, seed: int) -> None:
+        """Seed the sampler used by ``act(..., deterministic=False)``."""
+        self._rng = np.random.default_rng(seed)
+
+    def act(self, obs_batch: np.ndarray, deterministic: bool = True) -> np.ndarray:
+        """One action per row of ``obs_batch``: arg-max, or sampled when not deterministic."""
+        obs = th.as_tensor(np.asarray(obs_batch, dtype=np.float32).reshape(len(obs_batch), -1))
+        with th.no_grad():
+            logits = self.policy.actor_logits(obs).numpy()
+        if deterministic:
+            return logits.argmax(axis=1)
+        p = np.exp(logits - logits.max(axis=1, keepdims=True))
+        p /= p.sum(axis=1, keepdims=True)
+        u = self._rng.random((len(p), 1))
+        return np.minimum((p.cumsum(axis=1) < u).sum(axis=1), p.shape[1] - 1)
+
+
+def options_from_dict(data: dict[str, Any]) -> EnvOptions:
+    """EnvOptions from their JSON form (as written into a policy's sidecar)."""
+    data = dict(data)
+    reward = RewardConfig(**data.pop("reward", {}))
+    return EnvOptions(**data, reward=reward)
+
+
+def load_policy(path: str | Path | None = None) -> SharedPolicy:
+    """Load a policy saved by :func:`rl.training.train.train` (``.zip`` with a ``.json`` sidecar).
+
+    With ``path=None`` the default shipped policy (``rl/policies/mixed.zip``, else
+    ``paper-s.zip``) is loaded.
+
+    Raises
+    ------
+    planner.model.errors.InputError
+        When the file does not exist.
+    """
+    from stable_baselines3 import PPO
+
+    from planner.model.errors import InputError
+
+    th.set_num_threads(1)
+    if path is None:
+        cands = [POLICY_DIR / f"{n}.zip" for n in DEFAULT_POLICIES]
+        found = [c for c in cands if c.exists()]
+        if not found:
+            raise InputError("no shipped policy found", field="policy", id=str(POLICY_DIR))
+        p = found[0]
+    else:
+        p = Path(path)
+        if p.is_dir():
+            p = p / "policy.zip"
+        if not p.exists():
+            raise InputError("policy file does not exist", field="policy", id=str(p))
+    # The zip names the policy class by its module path at training time; pass it
+    # directly so that a moved module does not break loading the shipped files.
+    model = PPO.load(str(p), device="cpu", custom_objects={"policy_class": MappoPolicy})
+    meta: dict[str, Any] = {}
+    side = p.with_suffix(".json")
+    if side.exists():
+        meta = json.loads(side.read_text())
+    options = options_from_dict(meta["options"]) if "options" in meta else EnvOptions()
+    assert isinstance(model.policy, MappoPolicy)
+    return SharedPolicy(model.policy, options, meta)

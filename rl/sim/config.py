@@ -1,0 +1,326 @@
+"""Configuration of the drone-stop environment: scenarios, options and reward weights.
+
+Units are those of the project's spec: kilometres, minutes, km/h. One environment step
+lasts :attr:`EnvOptions.dt_s` seconds (6 s by default, so a 60 km/h drone flies 0.1 km per
+step and the paper's 100-step small scenario lasts 10 minutes).
+
+Three kinds of scenario exist:
+
+* :class:`ScenarioConfig` -- a random stop, regenerated at every reset from the env's
+  ``np_random`` (the paper's S/M/L settings are :data:`PAPER_SCENARIOS`);
+* :class:`StopScenario` -- an explicit stop (truck position, customers, obstacles), for
+  example one stop of a planner :class:`~planner.model.instance.Instance`
+  (:meth:`StopScenario.from_instance`);
+* the name of a paper scenario, ``"paper-s" | "paper-m" | "paper-l"``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Literal
+
+from planner.model.errors import InputError
+from planner.model.instance import DroneSpec, Instance, Point
+
+ActionSet = Literal["4dir", "8dir"]
+Dynamics = Literal["kinematic", "damped"]
+
+
+@dataclass(frozen=True)
+class RewardConfig:
+    """Every reward weight of the environment (per drone and step unless noted).
+
+    Attributes
+    ----------
+    delivery_scale
+        Multiplies the decayed customer reward ``reward * max(0, 1 - t / horizon)`` paid to
+        the first drone that reaches a customer.
+    approach_per_km
+        Shaping: paid per km of obstacle-aware (geodesic) progress towards the drone's current
+        target (the nearest unserved customer while carrying, else the truck); negative when
+        moving away.
+    redundant_visit
+        Penalty when a drone reaches a customer that is already served.
+    proximity, proximity_km
+        Penalty per step while two airborne drones are closer than ``proximity_km``.
+    collision, collision_km
+        Penalty, per drone, each time two airborne drones come closer than ``collision_km``.
+    obstacle
+        Penalty when a move would enter an obstacle interior (the move is blocked).
+    battery_loss
+        Penalty when a drone's battery runs out away from the truck (the drone is lost).
+    unreturned
+        Penalty at truncation for each drone still away from the truck.
+    step_cost
+        Cost per airborne step (flight time is not free).
+    """
+
+    delivery_scale: float = 1.0
+    approach_per_km: float = 1.0
+    redundant_visit: float = 1.0
+    proximity: float = 0.05
+    proximity_km: float = 0.05
+    collision: float = 1.0
+    collision_km: float = 0.02
+    obstacle: float = 0.5
+    battery_loss: float = 10.0
+    unreturned: float = 5.0
+    step_cost: float = 0.01
+
+
+@dataclass(frozen=True)
+class EnvOptions:
+    """Simulation options shared by every scenario.
+
+    Attributes
+    ----------
+    dt_s
+        Seconds per step.
+    actions
+        ``"8dir"`` (9 actions: hover + 8 compass directions, the default) or ``"4dir"``
+        (the paper's forward/backward/left/right + hover).
+    dynamics
+        ``"kinematic"`` (constant speed in the chosen direction, the default) or ``"damped"``
+        (MPE-style: the action is an acceleration, velocity is damped).
+    action_mask
+        Whether the policy is told to mask moves that would enter an obstacle.
+    delivery_km
+        A drone delivers when its move passes within this distance of the customer.
+    dock_km
+        A drone docks when its move passes within this distance of the truck.
+    k_customers, m_drones, n_rays, ray_km
+        Size of the agent-centric observation.
+    max_drones, max_customers
+        Padding of the centralised critic's global state.
+    reward
+        The reward weights.
+    """
+
+    dt_s: float = 6.0
+    actions: ActionSet = "8dir"
+    dynamics: Dynamics = "kinematic"
+    action_mask: bool = True
+    delivery_km: float = 0.06
+    dock_km: float = 0.06
+    k_customers: int = 5
+    m_drones: int = 4
+    n_rays: int = 8
+    ray_km: float = 0.5
+    max_drones: int = 16
+    max_customers: int = 48
+    damping: float = 0.25
+    reward: RewardConfig = field(default_factory=RewardConfig)
+
+    def __post_init__(self) -> None:
+        # the sensors look along the compass directions of the 8-direction action set
+        if not 0 <= self.n_rays <= 8:
+            raise InputError("must be between 0 and 8", field="n_rays", id="EnvOptions")
+
+    @property
+    def dt_min(self) -> float:
+        """Minutes per step."""
+        return self.dt_s / 60.0
+
+    @property
+    def n_actions(self) -> int:
+        """Number of discrete actions per drone (9 or 5)."""
+        return 9 if self.actions == "8dir" else 5
+
+
+@dataclass(frozen=True)
+class ScenarioConfig:
+    """A random stop, regenerated from the env's ``np_random`` at every reset.
+
+    Customers are normally distributed around the truck (``customer_sigma_km``, redrawn
+    beyond ``customer_max_km``); obstacles are axis-aligned rectangles that contain no
+    customer and not the truck, and do not overlap each other.
+
+    ``customers_max`` (when set) draws the number of customers uniformly from
+    ``n_customers .. customers_max`` at each reset.
+    """
+
+    name: str
+    n_drones: int
+    n_customers: int
+    n_obstacles: int
+    max_steps: int
+    customer_sigma_km: float = 0.8
+    customer_max_km: float = 2.0
+    obstacle_km: tuple[float, float] = (0.2, 0.6)
+    customer_reward: float = 10.0
+    drone: DroneSpec = field(default_factory=lambda: DroneSpec(60.0, 10.0, 1.0))
+    horizon_min: float | None = None
+    customers_max: int | None = None
+
+    def __post_init__(self) -> None:
+        if self.n_drones < 1:
+            raise InputError("must be >= 1", field="n_drones", id=self.name)
+        if self.n_customers < 1:
+            raise InputError("must be >= 1", field="n_customers", id=self.name)
+        if self.max_steps < 1:
+            raise InputError("must be >= 1", field="max_steps", id=self.name)
+        if self.customers_max is not None and self.customers_max < self.n_customers:
+            raise InputError("must be >= n_customers", field="customers_max", id=self.name)
+
+
+#: The paper's Table 2 settings (drones / customers / obstacles / steps per episode).
+PAPER_SCENARIOS: dict[str, ScenarioConfig] = {
+    "paper-s": ScenarioConfig("paper-s", 4, 6, 3, 100, customer_sigma_km=0.8),
+    "paper-m": ScenarioConfig("paper-m", 8, 12, 4, 200, customer_sigma_km=1.0),
+    "paper-l": ScenarioConfig(
+        "paper-l", 15, 45, 6, 1000, customer_sigma_km=1.5, customer_max_km=3.0
+    ),
+}
+
+
+@dataclass(frozen=True)
+class StopScenario:
+    """An explicit stop: the truck parked at ``truck``, its drones, customers and obstacles.
+
+    Attributes
+    ----------
+    customers
+        Customer positions (km).
+    rewards
+        Undecayed reward of each customer.
+    obstacles
+        Obstacle polygons.
+    assignment
+        Optional drone index per customer: only that drone may serve it (an OR schedule).
+    start_min
+        Clock time (minutes) when the truck parks; rewards decay with ``start_min + t``.
+    """
+
+    name: str
+    truck: Point
+    n_drones: int
+    customers: tuple[Point, ...]
+    rewards: tuple[float, ...]
+    obstacles: tuple[tuple[Point, ...], ...] = ()
+    drone: DroneSpec = field(default_factory=DroneSpec)
+    horizon_min: float = 480.0
+    max_steps: int = 1000
+    customer_ids: tuple[str, ...] = ()
+    assignment: tuple[int, ...] | None = None
+    start_min: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.n_drones < 1:
+            raise InputError("must be >= 1", field="drones", id=self.name)
+        if len(self.rewards) != len(self.customers):
+            raise InputError("one reward per customer", field="rewards", id=self.name)
+        if self.assignment is not None:
+            if len(self.assignment) != len(self.customers):
+                raise InputError("one drone per customer", field="assignment", id=self.name)
+            bad = [d for d in self.assignment if not 0 <= d < self.n_drones]
+            if bad:
+                raise InputError(
+                    f"drone index {bad[0]} outside 0..{self.n_drones - 1}",
+                    field="assignment",
+                    id=self.name,
+                )
+
+    @classmethod
+    def from_instance(
+        cls,
+        instance: Instance,
+        parking_point_id: str,
+        drones: int,
+        customer_ids: Sequence[str],
+        assignment: Mapping[str, int] | None = None,
+        *,
+        start_min: float = 0.0,
+        dt_s: float = 6.0,
+    ) -> StopScenario:
+        """The stop ``parking_point_id`` of ``instance`` with ``drones`` drones.
+
+        Parameters
+        ----------
+        instance
+            A validated planner instance.
+        parking_point_id
+            Where the truck parks.
+        drones
+            Number of drones launched from the truck.
+        customer_ids
+            Customers served from this stop.
+        assignment
+            Optional ``customer id -> drone index`` forcing who serves whom.
+        start_min
+            Arrival time of the truck (for the reward decay).
+        dt_s
+            Step length, used to size ``max_steps`` to the work at this stop.
+
+        Raises
+        ------
+        InputError
+            Unknown parking point or customer, bad drone count or assignment.
+        """
+        if parking_point_id not in instance.parking_index:
+            raise InputError("unknown parking point", field="parking_point", id=parking_point_id)
+        if drones < 1:
+            raise InputError("must be >= 1", field="drones", id=parking_point_id)
+        if not customer_ids:
+            raise InputError("no customers at this stop", field="customers", id=parking_point_id)
+        if len(set(customer_ids)) != len(customer_ids):
+            raise InputError("customer listed twice", field="customers", id=parking_point_id)
+        pp = instance.parking_points[instance.parking_index[parking_point_id]]
+        custs = []
+        for cid in customer_ids:
+            if cid not in instance.customer_index:
+                raise InputError("unknown customer", field="customers", id=cid)
+            custs.append(instance.customers[instance.customer_index[cid]])
+        assign: tuple[int, ...] | None = None
+        if assignment is not None:
+            missing = [c for c in customer_ids if c not in assignment]
+            if missing:
+                raise InputError("customer has no drone", field="assignment", id=missing[0])
+            extra = [c for c in assignment if c not in set(customer_ids)]
+            if extra:
+                raise InputError("customer is not at this stop", field="assignment", id=extra[0])
+            assign = tuple(int(assignment[c]) for c in customer_ids)
+        # Enough steps for every sortie flown one after another by one drone, twice over.
+        spec = instance.drone
+        work = sum(
+            spec.handling_min + instance.shortest_flight_min(parking_point_id, c.id) for c in custs
+        )
+        steps = int(2.0 * (work + spec.max_flight_min) / (dt_s / 60.0)) + 50
+        return cls(
+            name=f"{instance.name}:{parking_point_id}",
+            truck=pp.xy,
+            n_drones=drones,
+            customers=tuple(c.xy for c in custs),
+            rewards=tuple(c.reward for c in custs),
+            obstacles=tuple(o.polygon for o in instance.obstacles),
+            drone=spec,
+            horizon_min=instance.reward_decay_horizon_min,
+            max_steps=steps,
+            customer_ids=tuple(customer_ids),
+            assignment=assign,
+            start_min=start_min,
+        )
+
+
+Scenario = ScenarioConfig | StopScenario
+
+
+def resolve_scenario(scenario: str | ScenarioConfig | StopScenario) -> Scenario:
+    """A scenario object from a name or an object.
+
+    Raises
+    ------
+    InputError
+        For an unknown scenario name.
+    """
+    if isinstance(scenario, str):
+        if scenario not in PAPER_SCENARIOS:
+            raise InputError(
+                f"unknown scenario (choose {', '.join(PAPER_SCENARIOS)})",
+                field="scenario",
+                id=scenario,
+            )
+        return PAPER_SCENARIOS[scenario]
+    if not isinstance(scenario, ScenarioConfig | StopScenario):
+        raise InputError("must be a scenario name or config", field="scenario")
+    return scenario

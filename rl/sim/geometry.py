@@ -1,0 +1,229 @@
+"""Obstacle geometry for the environment (compiled kernels per step, shapely only at setup).
+
+Obstacles are split into convex pieces (a convex polygon is its own piece; a non-convex one
+is cut into constrained-Delaunay triangles once, with shapely). A segment *enters* an
+obstacle when it meets the interior of a piece; touching a boundary or a vertex is allowed,
+as in the spec. The test is the separating-axis theorem (:func:`rl.sim.kernels.geometry.enters`).
+
+:class:`Geodesics` gives exact obstacle-aware distances from many points to fixed targets:
+the shortest path bends only at obstacle vertices, so with the vertex-to-target distances
+``D`` precomputed once, ``geo(x, t) = min(|x t| if visible, min_v |x v| + D[v, t])``.
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Sequence
+
+import numpy as np
+import shapely
+from shapely import Polygon
+
+from rl.sim.kernels import geometry as kernels
+from rl.sim.kernels import graph as kernels_graph
+
+Point = tuple[float, float]
+_EPS = kernels.EPS
+
+
+@functools.cache
+def _next(k: int) -> np.ndarray:
+    """Index of each vertex's successor around a ``k``-gon (``np.roll(range(k), -1)``)."""
+    out = np.append(np.arange(1, k), 0) if k else np.zeros(0, dtype=int)
+    out.flags.writeable = False  # shared by every call
+    return out
+
+
+def _is_convex(poly: np.ndarray) -> bool:
+    """Whether every turn around ``poly`` has one sign (collinear turns ignored).
+
+    Plain floats: the polygons have a handful of vertices, and numpy's per-call overhead
+    made this the largest part of an episode reset. The arithmetic is the same (edge
+    vectors, then their cross products), so the answer is too.
+    """
+    pts = poly.tolist()
+    k = len(pts)
+    d = [(pts[(i + 1) % k][0] - pts[i][0], pts[(i + 1) % k][1] - pts[i][1]) for i in range(k)]
+    cross = [d[i][0] * d[(i + 1) % k][1] - d[i][1] * d[(i + 1) % k][0] for i in range(k)]
+    cross = [c for c in cross if abs(c) > 1e-12]
+    return all(c > 0 for c in cross) or all(c < 0 for c in cross)
+
+
+def convex_pieces(polygons: Sequence[Sequence[Point]]) -> list[np.ndarray]:
+    """Convex pieces (each an ``(k, 2)`` vertex array) covering the obstacle polygons."""
+    pieces: list[np.ndarray] = []
+    for poly in polygons:
+        arr = np.asarray(poly, dtype=float).reshape(-1, 2)
+        # np.allclose(first, last), without its per-call overhead.
+        if len(arr) > 1 and bool(np.all(np.abs(arr[0] - arr[-1]) <= 1e-8 + 1e-5 * np.abs(arr[-1]))):
+            arr = arr[:-1]
+        if _is_convex(arr):
+            pieces.append(arr)
+            continue
+        tris = shapely.constrained_delaunay_triangles(Polygon(arr))
+        for tri in shapely.get_parts(tris):
+            pieces.append(np.asarray(tri.exterior.coords, dtype=float)[:3])
+    return pieces
+
+
+class Obstacles:
+    """Obstacle polygons prepared for batched segment and ray queries.
+
+    Parameters
+    ----------
+    polygons
+        Obstacle polygons, each a sequence of ``(x, y)`` vertices.
+    """
+
+    def __init__(self, polygons: Sequence[Sequence[Point]]) -> None:
+        self.polygons = [np.asarray(p, dtype=float).reshape(-1, 2) for p in polygons]
+        pieces = convex_pieces(polygons)
+        self.n_pieces = len(pieces)
+        vmax = max((len(p) for p in pieces), default=3)
+        verts = np.zeros((self.n_pieces, vmax, 2))
+        succ = np.zeros((self.n_pieces, vmax, 2))  # each vertex's successor (padding: itself)
+        real = np.zeros((self.n_pieces, vmax), dtype=bool)
+        for i, p in enumerate(pieces):
+            k = len(p)
+            verts[i, :k] = p
+            verts[i, k:] = p[-1]  # padding repeats a real vertex: projections unchanged
+            succ[i, :k] = p[_next(k)]
+            succ[i, k:] = p[-1]
+            real[i, :k] = True
+        edge = succ - verts
+        nrm = np.stack([-edge[..., 1], edge[..., 0]], axis=-1)
+        length = np.hypot(nrm[..., 0], nrm[..., 1])
+        valid = real & (length > 1e-12)
+        normals = np.where(valid[..., None], nrm / np.where(valid, length, 1.0)[..., None], 0.0)
+        self._verts = verts
+        self._normals = normals
+        self._valid = valid
+        proj = np.einsum("pvd,pkd->pkv", verts, normals)  # piece vertices on each own axis
+        self._pmin = proj.min(axis=2)
+        self._pmax = proj.max(axis=2)
+        edges = [np.stack([p, p[_next(len(p))]], axis=1) for p in self.polygons]
+        self.edges = np.concatenate(edges) if edges else np.zeros((0, 2, 2))
+        self.vertices = np.concatenate(self.polygons) if self.polygons else np.zeros((0, 2))
+        lo = self._verts.min(axis=1) if self.n_pieces else np.zeros((0, 2))
+        hi = self._verts.max(axis=1) if self.n_pieces else np.zeros((0, 2))
+        # Bounding boxes shrunk by the tolerance: only overlapping pieces are tested.
+        box = np.column_stack([lo + _EPS, hi - _EPS]) if self.n_pieces else np.zeros((0, 4))
+        concave = [p for p in self.polygons if not _is_convex(p)]
+        cverts = np.concatenate(concave) if concave else np.zeros((0, 2))
+        coff = np.cumsum([0, *(len(p) for p in concave)]) if concave else np.zeros(0, dtype=int)
+        #: Everything :func:`rl.sim.kernels.geometry.enters` needs, as contiguous arrays.
+        self.geom = tuple(
+            np.ascontiguousarray(x)
+            for x in (verts, normals, valid, self._pmin, self._pmax, box, cverts,
+                      coff.astype(np.int64))
+        )  # fmt: skip
+        self.edge_start = np.ascontiguousarray(self.edges[:, 0])
+        self.edge_vec = np.ascontiguousarray(self.edges[:, 1] - self.edges[:, 0])
+        ends = self.edges
+        self.edge_box = np.ascontiguousarray(
+            np.concatenate([ends.min(axis=1), ends.max(axis=1)], axis=1).reshape(-1, 4)
+        )
+
+    def segments_enter(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Whether each segment ``a[i] -> b[i]`` meets an obstacle interior.
+
+        Parameters
+        ----------
+        a, b
+            Arrays of shape ``(..., 2)`` (broadcast together).
+
+        Returns
+        -------
+        numpy.ndarray
+            Boolean array of the broadcast shape without the last axis.
+        """
+        a, b = np.broadcast_arrays(np.asarray(a, dtype=float), np.asarray(b, dtype=float))
+        shape = a.shape[:-1]
+        a2 = np.ascontiguousarray(a.reshape(-1, 2))
+        b2 = np.ascontiguousarray(b.reshape(-1, 2))
+        return np.asarray(kernels.segments_enter(a2, b2, self.geom)).reshape(shape)
+
+    def contains(self, points: np.ndarray) -> np.ndarray:
+        """Whether each point lies strictly inside an obstacle."""
+        pts = np.asarray(points, dtype=float)
+        return self.segments_enter(pts, pts)
+
+    def rays(self, origins: np.ndarray, dirs: np.ndarray, max_km: float) -> np.ndarray:
+        """Distance along each ray ``origins[i] + t dirs[j]`` to the first obstacle edge.
+
+        Returns an ``(n, r)`` array, capped at ``max_km``.
+        """
+        o = np.ascontiguousarray(origins, dtype=float).reshape(-1, 2)
+        d = np.ascontiguousarray(dirs, dtype=float).reshape(-1, 2)
+        return np.asarray(
+            kernels.rays(o, d, self.edge_start, self.edge_vec, self.edge_box, float(max_km))
+        )
+
+
+class Geodesics:
+    """Exact obstacle-aware distances from arbitrary points to fixed targets.
+
+    Parameters
+    ----------
+    obstacles
+        The prepared obstacles.
+    targets
+        ``(t, 2)`` target points (customers, truck), all outside obstacle interiors.
+    """
+
+    def __init__(self, obstacles: Obstacles, targets: np.ndarray) -> None:
+        self.obstacles = obstacles
+        self.targets = np.asarray(targets, dtype=float).reshape(-1, 2)
+        verts = obstacles.vertices
+        if len(verts):
+            inside = obstacles.contains(verts)
+            verts = verts[~inside]
+        self.vertices = verts
+        nv, nt = len(verts), len(self.targets)
+        nodes = np.concatenate([verts, self.targets])
+        dist = np.hypot(*(nodes[:, None, :] - nodes[None, :, :]).transpose(2, 0, 1))
+        blocked = obstacles.segments_enter(nodes[:, None, :], nodes[None, :, :])
+        graph = np.where(blocked, np.inf, dist)
+        np.fill_diagonal(graph, 0.0)
+        if nv:
+            full = kernels_graph.shortest_paths(graph)
+            self.vt = full[:nv, nv:]  # vertex -> target
+            self.tt = full[nv:, nv:]
+        else:
+            self.vt = np.zeros((0, nt))
+            self.tt = graph[nv:, nv:]
+        self.tv = np.ascontiguousarray(self.vt.T)  # target-major copy for the kernels
+
+    def query(
+        self, points: np.ndarray, extra: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Geodesic distance and first-waypoint unit direction from each point to each target.
+
+        Parameters
+        ----------
+        points
+            ``(n, 2)`` query points.
+        extra
+            Optional ``(n, e, 2)`` end points of more segments from each point, tested in
+            the same batch (the env's candidate moves).
+
+        Returns
+        -------
+        dist : numpy.ndarray
+            ``(n, t)`` distances in km (``inf`` when unreachable).
+        direction : numpy.ndarray
+            ``(n, t, 2)`` unit vectors towards the first waypoint (zero at the target).
+        extra_blocked : numpy.ndarray
+            ``(n, e)`` whether each extra segment enters an obstacle.
+        """
+        pts = np.ascontiguousarray(points, dtype=float).reshape(-1, 2)
+        n = len(pts)
+        ext = np.zeros((n, 0, 2)) if extra is None else np.ascontiguousarray(extra, dtype=float)
+        dist = np.empty((n, len(self.targets)))
+        direction = np.empty((n, len(self.targets), 2))
+        blocked = np.empty((n, ext.shape[1]), dtype=bool)
+        kernels.geodesics(
+            pts, ext, self.targets, self.vertices, self.tv, self.obstacles.geom,
+            dist, direction, blocked,
+        )  # fmt: skip
+        return dist, direction, blocked

@@ -1,0 +1,293 @@
+"""Compiled geometry kernels of the environment: segment tests, rays and geodesic queries.
+
+Each simulation step asks hundreds of tiny geometric questions (does this move enter an
+obstacle, which target is visible from which drone); as numpy array expressions each one costs
+a few microseconds of call overhead, so they are plain loops compiled with numba instead
+(``cache=True``: compiled once per machine, then loaded from ``__pycache__``).
+
+The obstacle geometry travels as one tuple ``geom`` of arrays built by
+:class:`rl.sim.geometry.Obstacles` (its ``geom`` attribute). The arithmetic follows the numpy
+formulation it replaced operation by operation, so results are bit-identical: the shipped
+policies see exactly the observations they were trained on.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from rl.sim.kernels.cache import drop_stale_caches
+
+#: Tolerance of the separating-axis and inside tests (km): touching is not entering.
+EPS = 1e-9
+
+
+drop_stale_caches()
+
+
+@njit(cache=True)
+def inside_concave(qx: float, qy: float, cverts: np.ndarray, coff: np.ndarray) -> bool:
+    """Whether ``(qx, qy)`` lies strictly inside one of the concave polygons.
+
+    ``cverts`` holds the polygons' vertices one after another, polygon ``j`` being
+    ``cverts[coff[j]:coff[j + 1]]``. Even-odd crossing rule; a point within ``1e-7`` km of
+    the boundary is not inside.
+    """
+    for j in range(len(coff) - 1):
+        s, e = coff[j], coff[j + 1]
+        lox, loy, hix, hiy = np.inf, np.inf, -np.inf, -np.inf
+        for v in range(s, e):
+            lox, hix = min(lox, cverts[v, 0]), max(hix, cverts[v, 0])
+            loy, hiy = min(loy, cverts[v, 1]), max(hiy, cverts[v, 1])
+        if not (qx > lox + EPS and qy > loy + EPS and qx < hix - EPS and qy < hiy - EPS):
+            continue
+        crossings = 0
+        near = np.inf
+        for v in range(s, e):
+            w = v + 1 if v + 1 < e else s
+            p0x, p0y, p1x, p1y = cverts[v, 0], cverts[v, 1], cverts[w, 0], cverts[w, 1]
+            den = p1y - p0y if p1y != p0y else 1.0
+            if ((p0y > qy) != (p1y > qy)) and qx < p0x + (qy - p0y) * (p1x - p0x) / den:
+                crossings += 1
+            ex, ey = p1x - p0x, p1y - p0y
+            el = max(ex * ex + ey * ey, 1e-24)
+            tt = min(max(((qx - p0x) * ex + (qy - p0y) * ey) / el, 0.0), 1.0)
+            near = min(near, math.hypot(p0x + tt * ex - qx, p0y + tt * ey - qy))
+        if crossings % 2 == 1 and near > 1e-7:
+            return True
+    return False
+
+
+@njit(cache=True)
+def segments_from(
+    ax: float,
+    ay: float,
+    ends: np.ndarray,
+    geom: tuple,  # type: ignore[type-arg]
+    out: np.ndarray,
+) -> None:
+    """Whether each segment ``a -> ends[j]`` meets the interior of an obstacle (``out[j]``).
+
+    Separating-axis test against every convex piece whose bounding box it overlaps (the
+    piece's edge normals and the segment's normal are the candidate axes), then, for
+    triangulated concave polygons, whether its midpoint is strictly inside (a segment along
+    an internal diagonal touches its triangles only on their boundaries). One origin and
+    many ends per call: the loop over ends then compiles to code about 3x faster than one
+    call per segment.
+    """
+    verts, normals, valid, pmin, pmax, box, cverts, coff = geom
+    for j in range(ends.shape[0]):
+        bx, by = ends[j, 0], ends[j, 1]
+        slox, sloy, shix, shiy = min(ax, bx), min(ay, by), max(ax, bx), max(ay, by)
+        mx, my, c, okm, have_m = 0.0, 0.0, 0.0, False, False
+        hit = False
+        for p in range(box.shape[0]):
+            if not (
+                slox < box[p, 2] and sloy < box[p, 3] and shix > box[p, 0] and shiy > box[p, 1]
+            ):
+                continue
+            separated = False
+            for v in range(verts.shape[1]):
+                if not valid[p, v]:
+                    continue
+                nx, ny = normals[p, v, 0], normals[p, v, 1]
+                pa, pb = ax * nx + ay * ny, bx * nx + by * ny
+                if max(pa, pb) <= pmin[p, v] + EPS or pmax[p, v] <= min(pa, pb) + EPS:
+                    separated = True
+                    break
+            if separated:
+                continue
+            if not have_m:  # the segment's own axis, normalised only when a piece needs it
+                have_m = True
+                mx, my = -(by - ay), bx - ax
+                ml = math.hypot(mx, my)
+                okm = ml > 1e-12
+                if okm:
+                    mx, my = mx / ml, my / ml
+                    c = ax * mx + ay * my
+            if okm:
+                lo, hi = np.inf, -np.inf
+                for v in range(verts.shape[1]):
+                    pv = verts[p, v, 0] * mx + verts[p, v, 1] * my
+                    lo, hi = min(lo, pv), max(hi, pv)
+                if hi <= c + EPS or lo >= c - EPS:
+                    continue
+            hit = True
+            break
+        if not hit and len(coff) > 1 and box.shape[0] > 0:
+            hit = inside_concave(0.5 * (ax + bx), 0.5 * (ay + by), cverts, coff)
+        out[j] = hit
+
+
+@njit(cache=True)
+def enters(ax: float, ay: float, bx: float, by: float, geom: tuple) -> bool:  # type: ignore[type-arg]
+    """Whether the single segment ``a -> b`` meets an obstacle interior (:func:`segments_from`)."""
+    end = np.empty((1, 2))
+    end[0, 0], end[0, 1] = bx, by
+    out = np.empty(1, dtype=np.bool_)
+    segments_from(ax, ay, end, geom, out)
+    return out[0]
+
+
+@njit(cache=True)
+def segments_enter(a: np.ndarray, b: np.ndarray, geom: tuple) -> np.ndarray:  # type: ignore[type-arg]
+    """:func:`segments_from` for each segment ``a[i] -> b[i]`` of two ``(N, 2)`` arrays.
+
+    Runs of segments sharing their start (as from a broadcast) go in one call.
+    """
+    out = np.zeros(a.shape[0], dtype=np.bool_)
+    i = 0
+    while i < a.shape[0]:
+        j = i + 1
+        while j < a.shape[0] and a[j, 0] == a[i, 0] and a[j, 1] == a[i, 1]:
+            j += 1
+        segments_from(a[i, 0], a[i, 1], b[i:j], geom, out[i:j])
+        i = j
+    return out
+
+
+@njit(cache=True)
+def rays_from(
+    ox: float,
+    oy: float,
+    dirs: np.ndarray,
+    p: np.ndarray,
+    e: np.ndarray,
+    ebox: np.ndarray,
+    max_km: float,
+    out: np.ndarray,
+    near: np.ndarray,
+) -> None:
+    """Distance along each ray ``o + t dirs[r]`` to the first edge ``p[j] -> p[j] + e[j]``.
+
+    ``out[r]`` is capped at ``max_km``. Edges whose box ``ebox[j]`` (lo x, lo y, hi x,
+    hi y) lies farther than ``max_km * |d|`` from the origin on an axis cannot be hit
+    within the cap, so only the others are intersected; ``near`` is a scratch buffer of
+    one entry per edge.
+    """
+    reach = 0.0
+    for r in range(dirs.shape[0]):
+        reach = max(reach, math.hypot(dirs[r, 0], dirs[r, 1]))
+    reach = max_km * reach * (1.0 + 1e-9) + 1e-12
+    m = 0
+    for j in range(p.shape[0]):
+        if (ebox[j, 0] <= ox + reach and ebox[j, 2] >= ox - reach
+                and ebox[j, 1] <= oy + reach and ebox[j, 3] >= oy - reach):  # fmt: skip
+            near[m] = j
+            m += 1
+    for r in range(dirs.shape[0]):
+        dx, dy = dirs[r, 0], dirs[r, 1]
+        best = np.inf
+        for q in range(m):
+            j = near[q]
+            den = dx * e[j, 1] - dy * e[j, 0]
+            if not abs(den) > 1e-12:
+                continue
+            wx, wy = p[j, 0] - ox, p[j, 1] - oy
+            t = (wx * e[j, 1] - wy * e[j, 0]) / den
+            u = (wx * dy - wy * dx) / den
+            if t >= 0 and u >= 0 and u <= 1:
+                best = min(best, t)
+        out[r] = min(max_km, best)
+
+
+@njit(cache=True)
+def rays(
+    origins: np.ndarray,
+    dirs: np.ndarray,
+    p: np.ndarray,
+    e: np.ndarray,
+    ebox: np.ndarray,
+    max_km: float,
+) -> np.ndarray:
+    """``(n, r)`` :func:`rays_from` of every origin."""
+    out = np.empty((origins.shape[0], dirs.shape[0]))
+    near = np.empty(p.shape[0], dtype=np.int64)
+    for i in range(origins.shape[0]):
+        rays_from(origins[i, 0], origins[i, 1], dirs, p, e, ebox, max_km, out[i], near)
+    return out
+
+
+@njit(cache=True)
+def geodesic_row(
+    px: float,
+    py: float,
+    targets: np.ndarray,
+    verts: np.ndarray,
+    tv: np.ndarray,
+    geom: tuple,  # type: ignore[type-arg]
+    dist: np.ndarray,
+    way: np.ndarray,
+    vis: np.ndarray,
+    d_v: np.ndarray,
+    blocked_v: np.ndarray,
+    blocked_t: np.ndarray,
+) -> None:
+    """Geodesic distance ``dist (t,)`` and waypoint direction ``way (t, 2)`` from one point.
+
+    The shortest path bends only at obstacle vertices, so it is the straight segment when
+    the target is visible, else the best visible vertex ``v`` plus the precomputed
+    ``tv[target, v]`` (target-major: the scan over vertices reads contiguous memory).
+    ``vis``, ``d_v``, ``blocked_v`` (one entry per vertex) and
+    ``blocked_t`` (one per target) are scratch buffers.
+    """
+    segments_from(px, py, verts, geom, blocked_v)
+    segments_from(px, py, targets, geom, blocked_t)
+    n_vis = 0
+    for v in range(verts.shape[0]):
+        dv = math.hypot(verts[v, 0] - px, verts[v, 1] - py)
+        if dv > 1e-9 and not blocked_v[v]:
+            vis[n_vis], d_v[n_vis] = v, dv
+            n_vis += 1
+    for t in range(targets.shape[0]):
+        wx, wy = targets[t, 0] - px, targets[t, 1] - py
+        d, norm = np.inf, -1.0
+        if not blocked_t[t]:
+            d = norm = math.hypot(wx, wy)
+        # A visible target is reached straight: a detour via a vertex is longer by the
+        # triangle inequality (far beyond the 1e-12 margin), so only hidden targets scan
+        # the vertices; invisible vertices add inf and never win, so only the visible ones
+        # are scanned; ties go to the lowest vertex index, as in an argmin.
+        best, via, d_best = -1, np.inf, 0.0
+        for q in range(n_vis if blocked_t[t] else 0):
+            x = d_v[q] + tv[t, vis[q]]
+            if x < via:
+                best, via, d_best = vis[q], x, d_v[q]
+        if best >= 0 and via < d - 1e-12:
+            d, norm = via, d_best  # the waypoint is that vertex, d_best away
+            wx, wy = verts[best, 0] - px, verts[best, 1] - py
+        dist[t] = d
+        if norm < 0:
+            norm = math.hypot(wx, wy)
+        if norm > 1e-12:
+            way[t, 0], way[t, 1] = wx / norm, wy / norm
+        else:
+            way[t, 0], way[t, 1] = 0.0, 0.0
+
+
+@njit(cache=True)
+def geodesics(
+    pts: np.ndarray,
+    extra: np.ndarray,
+    targets: np.ndarray,
+    verts: np.ndarray,
+    tv: np.ndarray,
+    geom: tuple,  # type: ignore[type-arg]
+    dist: np.ndarray,
+    way: np.ndarray,
+    extra_blocked: np.ndarray,
+) -> None:
+    """:func:`geodesic_row` from each of ``pts (n, 2)``, written into ``dist (n, t)`` and
+    ``way (n, t, 2)``; ``extra_blocked (n, e)`` tells whether ``pts[i] -> extra[i, j]``
+    enters an obstacle."""
+    nv = verts.shape[0]
+    vis, d_v = np.empty(nv, dtype=np.int64), np.empty(nv)
+    blocked_v, blocked_t = np.empty(nv, dtype=np.bool_), np.empty(targets.shape[0], dtype=np.bool_)
+    for i in range(pts.shape[0]):
+        px, py = pts[i, 0], pts[i, 1]
+        geodesic_row(
+            px, py, targets, verts, tv, geom, dist[i], way[i], vis, d_v, blocked_v, blocked_t
+        )
+        segments_from(px, py, extra[i], geom, extra_blocked[i])

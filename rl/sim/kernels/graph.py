@@ -1,0 +1,40 @@
+"""All-pairs shortest paths of the obstacle visibility graph, compiled with numba."""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from rl.sim.kernels.cache import drop_stale_caches
+
+drop_stale_caches()
+
+
+@njit(cache=True)
+def shortest_paths(graph: np.ndarray) -> np.ndarray:
+    """All-pairs shortest path lengths of a dense graph (``inf`` = no edge, weights >= 0).
+
+    Dijkstra from every source with a linear scan for the next node, which beats a heap on
+    these small dense visibility graphs. Every distance is ``d[u] + w(u, v)`` of the
+    settled predecessor, as in any Dijkstra, so the values equal scipy's exactly.
+    """
+    n = graph.shape[0]
+    out = np.full((n, n), np.inf)
+    done = np.empty(n, dtype=np.bool_)
+    for s in range(n):
+        d = out[s]
+        d[s] = 0.0
+        done[:] = False
+        for _ in range(n):
+            u, best = -1, np.inf
+            for v in range(n):
+                if not done[v] and d[v] < best:
+                    u, best = v, d[v]
+            if u < 0:
+                break
+            done[u] = True
+            for v in range(n):
+                x = best + graph[u, v]
+                if x < d[v]:
+                    d[v] = x
+    return out

@@ -1,0 +1,118 @@
+"""Observations: an agent-centric, fixed-size local view per drone and a padded global state.
+
+Local observation of drone ``i`` (:func:`local_size` floats, all roughly in ``[-1, 1]``):
+
+* self (9): active, battery fraction, carrying, parked at the truck, handling left, time
+  fraction, velocity / speed (2), fraction of its customers still open;
+* truck (4): unit direction of the first waypoint of the obstacle-aware shortest path,
+  ``g / (g + 1 km)`` of its geodesic length ``g``, battery margin after flying it;
+* the ``K`` nearest open customers by geodesic distance, 9 each: present, waypoint direction
+  (2), straight-line unit direction (2), ``g / (g + 1)``, battery margin of going there and
+  back, current (decayed) reward / 10, fraction of other drones with a parcel that are
+  closer to it;
+* the ``M`` nearest other airborne drones, 6 each: present, offset / 0.5 km (clipped, 2),
+  ``d / (d + 0.2 km)``, relative velocity / speed (2);
+* ``n_rays`` obstacle range sensors in the compass directions, distance / ``ray_km``;
+* the action mask (1 = allowed), one per action.
+
+Customer and drone counts only change how many slots are ``present``, so one policy flies any
+number of drones and customers. The global state (centralised critic only) lists every drone
+and customer relative to the truck, padded to ``max_drones`` / ``max_customers``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from rl.sim.config import EnvOptions
+from rl.sim.drone_sim import DIRECTIONS, FLYING, READY, DroneSim
+from rl.sim.kernels import observations as kernels_obs
+
+SELF, TRUCK, PER_CUSTOMER, PER_DRONE = 9, 4, 9, 6
+DRONE_STATE, CUSTOMER_STATE, GLOBAL_EXTRA = 7, 4, 2
+#: Global-state coordinates are divided by this (km).
+GLOBAL_SCALE_KM = 3.0
+
+
+def local_size(opt: EnvOptions) -> int:
+    """Length of one drone's local observation."""
+    return (
+        SELF
+        + TRUCK
+        + PER_CUSTOMER * opt.k_customers
+        + PER_DRONE * opt.m_drones
+        + opt.n_rays
+        + opt.n_actions
+    )
+
+
+def global_size(opt: EnvOptions) -> int:
+    """Length of the global state."""
+    return DRONE_STATE * opt.max_drones + CUSTOMER_STATE * opt.max_customers + GLOBAL_EXTRA
+
+
+def _prepared(sim: DroneSim) -> tuple[Any, ...]:
+    """The kernels' constant inputs for ``sim`` (built on first use, kept on the sim)."""
+    if sim.obs_cache is None:
+        opt, lay = sim.opt, sim.layout
+        par = np.array(
+            [sim.step_km, opt.dt_min, lay.start_min, lay.horizon_min, lay.drone.max_flight_min,
+             opt.ray_km, GLOBAL_SCALE_KM]
+        )  # fmt: skip
+        ipar = np.array(
+            [sim.battery_steps, sim.load_steps, lay.max_steps, opt.k_customers, opt.m_drones,
+             opt.n_rays, opt.max_drones, opt.max_customers]
+        )  # fmt: skip
+        back = np.ascontiguousarray(sim.geo.tt[: sim.c, sim.c])
+        world = (sim.geo.targets[: sim.c], sim._rewards, sim._allowed, back)
+        ray_dirs = np.ascontiguousarray(DIRECTIONS[1 : 1 + opt.n_rays], dtype=float)
+        obs = sim.obstacles
+        geo = (ray_dirs, obs.edge_start, obs.edge_vec, sim.geo.targets[sim.c], obs.edge_box)
+        sim.obs_cache = (par, ipar, world, geo, local_size(opt), global_size(opt))
+    return sim.obs_cache
+
+
+def _state(sim: DroneSim) -> tuple[np.ndarray, ...]:
+    return (sim.pos, sim.vel, sim.battery, sim.carrying, sim.status, sim.load_left, sim.served,
+            sim.G, sim.W, sim.move_ok)  # fmt: skip
+
+
+def action_mask(sim: DroneSim) -> np.ndarray:
+    """``(N, A)`` allowed actions: hover always; moves that do not enter an obstacle."""
+    mask = sim.move_ok.copy()
+    idle = ~((sim.status == READY) | (sim.status == FLYING))
+    mask[idle, 1:] = False
+    return mask
+
+
+def local_obs(
+    sim: DroneSim, out: np.ndarray | None = None, rows: np.ndarray | None = None
+) -> np.ndarray:
+    """``(N, local_size)`` float32 local observations (written into ``out`` when given).
+
+    With ``rows`` (drone indices) only those drones' observations, in that order.
+    """
+    par, ipar, world, geo, n_local, _ = _prepared(sim)
+    idx = sim.drone_index if rows is None else np.asarray(rows, dtype=np.int64)
+    if out is None:
+        out = np.empty((len(idx), n_local), dtype=np.float32)
+    kernels_obs.local_obs(out, idx, sim.t, par, ipar, _state(sim), world, geo)
+    return out
+
+
+def global_state(sim: DroneSim, out: np.ndarray | None = None) -> np.ndarray:
+    """``(global_size,)`` float32 padded global state (drones, customers, time)."""
+    par, ipar, world, geo, _, n_global = _prepared(sim)
+    if out is None:
+        out = np.empty(n_global, dtype=np.float32)
+    kernels_obs.global_state(out, sim.t, par, ipar, _state(sim), world, geo)
+    return out
+
+
+def slot_obs(sim: DroneSim, out: np.ndarray) -> np.ndarray:
+    """Training slot rows ``[local | global]``, ``(N, local_size + global_size)``, into ``out``."""
+    par, ipar, world, geo, n_local, _ = _prepared(sim)
+    kernels_obs.slot_obs(out, n_local, sim.t, par, ipar, _state(sim), world, geo)
+    return out
