@@ -13,7 +13,6 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from planner.evaluation.feasibility import (
-    TIME_TOLERANCE_MIN,
     Violation,
     ViolationLog,
     check_routes,
@@ -21,11 +20,11 @@ from planner.evaluation.feasibility import (
     path_problem,
     sortie_flight,
 )
+from planner.evaluation.objective import is_balanced, weighted_score
 from planner.model.instance import Instance, Point
 from planner.model.solution import Solution
 
 __all__ = [
-    "TIME_TOLERANCE_MIN",
     "Evaluation",
     "SortieTiming",
     "StopVisit",
@@ -202,7 +201,7 @@ def evaluate(instance: Instance, solution: Solution) -> Evaluation:
     ratio = makespan / shortest if shortest > 0 else 1.0 if makespan == 0 else math.inf
 
     tol = instance.balance_tolerance
-    if tol is not None and makespan > (1.0 + tol) * shortest + TIME_TOLERANCE_MIN:
+    if not is_balanced(makespan, shortest, tol):
         longest = max(route_min, key=lambda k: route_min[k])
         fastest = min(route_min, key=lambda k: route_min[k])
         chk.add(
@@ -212,13 +211,7 @@ def evaluate(instance: Instance, solution: Solution) -> Evaluation:
             f"(1 + {tol:g}) x {shortest:.6g} of {fastest}",
         )
 
-    w = instance.objective
-    score = (
-        w.reward * reward
-        - w.delivery_time * total_delivery
-        - w.makespan * makespan
-        - w.flight_time * total_flight
-    )
+    score = weighted_score(instance.objective, reward, total_delivery, makespan, total_flight)
     violations = tuple(chk.items.values())
     return Evaluation(
         feasible=not violations,

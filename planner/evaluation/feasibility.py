@@ -14,11 +14,7 @@ from dataclasses import dataclass
 from planner.model.geometry import point_polyline_distance, polyline_length
 from planner.model.instance import Instance
 from planner.model.solution import Solution, Sortie
-
-#: Absolute tolerance (minutes) of the flight-time and balance rules (spec section 6).
-TIME_TOLERANCE_MIN = 1e-6
-#: A stated path must start, end and pass within this distance (km) of its points.
-PATH_POINT_TOLERANCE_KM = 1e-3
+from planner.model.tolerances import PATH_POINT_TOLERANCE_KM, TIME_TOLERANCE_MIN
 
 
 @dataclass(frozen=True)

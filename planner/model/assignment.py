@@ -12,9 +12,7 @@ import math
 import numpy as np
 
 from planner.model.instance import Instance
-
-#: Round trips may exceed the endurance by this much (minutes), as in the evaluator.
-ENDURANCE_TOLERANCE_MIN = 1e-6
+from planner.model.tolerances import ENDURANCE_TOLERANCE_MIN
 
 
 def round_trip_min(instance: Instance, distance_km: float) -> float:

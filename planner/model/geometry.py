@@ -19,11 +19,9 @@ import numpy as np
 import shapely
 from shapely import LineString, Polygon, STRtree
 
-Point = tuple[float, float]
+from planner.model.tolerances import PATH_TOLERANCE_KM
 
-#: A flown path may come this close (km) to an obstacle interior without counting as
-#: an incursion: 1 mm absorbs floating-point noise in paths computed elsewhere.
-PATH_TOLERANCE_KM = 1e-6
+Point = tuple[float, float]
 
 _INTERIORS_MEET = "T********"
 

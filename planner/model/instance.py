@@ -133,8 +133,12 @@ class Instance:
     # -- the spec's elementary times --------------------------------------------------------
     def truck_minutes(self, a: Point, b: Point) -> float:
         """Truck travel time in minutes between two points (spec section 1)."""
-        dist = math.hypot(a[0] - b[0], a[1] - b[1])
-        return self.road_factor * dist / self.truck_speed_kmh * 60.0
+        return self.truck_minutes_per_km * math.hypot(a[0] - b[0], a[1] - b[1])
+
+    @property
+    def truck_minutes_per_km(self) -> float:
+        """Truck minutes per km of straight-line distance (road factor included)."""
+        return self.road_factor / self.truck_speed_kmh * 60.0
 
     def flight_distance(self, a: Point, b: Point) -> float:
         """Shortest obstacle-avoiding drone distance in km."""

@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from planner.evaluation.objective import is_balanced, weighted_score
 from planner.model.assignment import assign_customers
 from planner.model.instance import Instance
 from planner.model.solution import Route, Solution, Sortie
@@ -77,7 +78,7 @@ class PlanData:
         pp = np.array([p.xy for p in instance.parking_points], dtype=float).reshape(-1, 2)
         starts = np.array([t.start for t in instance.trucks], dtype=float)
         ends = np.array([t.end for t in instance.trucks], dtype=float)
-        k = instance.road_factor / instance.truck_speed_kmh * 60.0
+        k = instance.truck_minutes_per_km
         travel = k * np.hypot(pp[:, None, 0] - pp[None, :, 0], pp[:, None, 1] - pp[None, :, 1])
         from_start = k * np.hypot(
             starts[:, None, 0] - pp[None, :, 0], starts[:, None, 1] - pp[None, :, 1]
@@ -216,13 +217,8 @@ def plan_objective(data: PlanData, routes: Routes) -> tuple[float, bool]:
         times.append(t)
     makespan = max(times)
     tol = inst.balance_tolerance
-    balanced = tol is None or makespan <= (1.0 + tol) * min(times) + 1e-6
-    score = (
-        w.reward * reward
-        - w.delivery_time * delivery
-        - w.makespan * makespan
-        - w.flight_time * flight
-    )
+    balanced = is_balanced(makespan, min(times), tol)
+    score = weighted_score(w, reward, delivery, makespan, flight)
     return score, balanced
 
 

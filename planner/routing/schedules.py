@@ -23,9 +23,9 @@ from typing import Any
 
 import numpy as np
 
+from planner.model.tolerances import SEARCH_BALANCE_EPS_MIN
 from planner.planning.plan_data import PlanData
 from planner.planning.scheduling import Queues
-from planner.routing.search import FEASIBLE_EPS
 from planner.routing.state import RouteState
 
 #: (truck, parking point) -> queues that replace the default schedule.
@@ -72,7 +72,7 @@ def polish_schedules(
     chosen: Schedules = {}
     times = state.times()
     values = [c.value for c in state.routes]
-    balanced = state.violation() <= FEASIBLE_EPS
+    balanced = state.violation() <= SEARCH_BALANCE_EPS_MIN
     for v, cache in enumerate(state.routes):
         table = state.tables[v]
         prefix = 0.0  # value of the stops already decided
@@ -91,7 +91,7 @@ def polish_schedules(
                     rest = _rest(state, v, i + 1, n, shift + extra)
                     t = list(times)
                     t[v] = cache.time + shift + extra
-                    if balanced and state.violation_of(t) > FEASIBLE_EPS:
+                    if balanced and state.violation_of(t) > SEARCH_BALANCE_EPS_MIN:
                         continue
                     gain = (val + rest) - (default + rest0)
                     gain -= state.w_makespan * (max(t) - max(times))

@@ -17,14 +17,10 @@ from collections.abc import Iterable, Iterator
 
 import numpy as np
 
+from planner.model.tolerances import IMPROVE_EPS, SEARCH_BALANCE_EPS_MIN
 from planner.planning.plan_data import PlanData
 from planner.routing.moves import exchange, relocate, two_opt, two_opt_star
 from planner.routing.state import Changes, RouteState
-
-#: A balance excess up to this (minutes) counts as balanced (the evaluator allows 1e-6).
-FEASIBLE_EPS = 1e-7
-#: Smallest score gain that counts as an improvement.
-IMPROVE_EPS = 1e-9
 
 
 def neighbour_lists(data: PlanData, k: int) -> list[list[int]]:
@@ -41,8 +37,8 @@ def neighbour_lists(data: PlanData, k: int) -> list[list[int]]:
 
 def improves(s_new: float, v_new: float, s_cur: float, v_cur: float) -> bool:
     """Lexicographic improvement: less balance excess, then a higher score."""
-    pn = v_new if v_new > FEASIBLE_EPS else 0.0
-    pc = v_cur if v_cur > FEASIBLE_EPS else 0.0
+    pn = v_new if v_new > SEARCH_BALANCE_EPS_MIN else 0.0
+    pc = v_cur if v_cur > SEARCH_BALANCE_EPS_MIN else 0.0
     if pn < pc - 1e-9:
         return True
     if pn > pc + 1e-9:

@@ -18,9 +18,10 @@ import math
 
 import numpy as np
 
+from planner.model.tolerances import SEARCH_BALANCE_EPS_MIN
 from planner.planning.plan_data import PlanData
 from planner.routing.construct import Builder, actions_of
-from planner.routing.search import FEASIBLE_EPS, changed_stops, local_search, neighbour_lists
+from planner.routing.search import changed_stops, local_search, neighbour_lists
 from planner.routing.state import RouteState
 
 #: Nearest parking points per stop in the polishing local search.
@@ -64,7 +65,7 @@ class TreeSearch:
         )
 
     def value_of(self, score: float, viol: float) -> float:
-        return score - self.penalty * viol if viol > FEASIBLE_EPS else score
+        return score - self.penalty * viol if viol > SEARCH_BALANCE_EPS_MIN else score
 
     def adopt(self, score: float, routes: list[list[int]]) -> None:
         """Make ``routes`` (found outside the tree) the incumbent and the rollout guide."""
@@ -146,7 +147,7 @@ class TreeSearch:
         temp = self.opts["temperature"] * float(self.rng.uniform(0.5, 1.5))
         self.builder.rollout(self.rng, temp, deviate, int(self.opts["rollout_k"]))
         score, viol, routes = self._polish([list(r) for r in self.builder.routes], deadline)
-        improved = viol <= FEASIBLE_EPS and score > self.best_score + 1e-9
+        improved = viol <= SEARCH_BALANCE_EPS_MIN and score > self.best_score + 1e-9
         if improved:
             self._new_best(score, routes)
         self._backup(path, self.value_of(score, viol))

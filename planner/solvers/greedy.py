@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from planner.evaluation.objective import is_balanced
 from planner.model.instance import Instance
 from planner.planning.plan_data import PlanData, build_solution, plan_data, plan_objective
 from planner.solvers.result import SolveResult, make_result
@@ -120,7 +121,7 @@ def repair_balance(
     times = [data.route_time(v, r) for v, r in enumerate(routes)]
     for _ in range(max_moves or 4 * data.n_parking + 4):
         long, short = int(np.argmax(times)), int(np.argmin(times))
-        if times[long] <= (1 + tol) * times[short] + 1e-6:
+        if is_balanced(times[long], times[short], tol):
             break
         move = _best_move(data, routes, times, long, short)
         if move is None:

@@ -30,9 +30,10 @@ from typing import Any
 import numpy as np
 
 from planner.model.instance import Instance
+from planner.model.tolerances import SEARCH_BALANCE_EPS_MIN
 from planner.planning.plan_data import PlanData, build_solution, plan_data
 from planner.routing.schedules import final_schedules
-from planner.routing.search import FEASIBLE_EPS, local_search, neighbour_lists, perturb
+from planner.routing.search import local_search, neighbour_lists, perturb
 from planner.routing.state import RouteState
 from planner.solvers.greedy import solve_greedy
 from planner.solvers.result import SolveResult, make_result
@@ -102,20 +103,20 @@ def iterated_local_search(
         touched = perturb(state, near, rng, strength)
         stats.priced += local_search(state, near, rng, deadline=deadline, active=touched)
         s, v = state.score(), state.violation()
-        balanced = v <= FEASIBLE_EPS
-        if balanced and (best_v > FEASIBLE_EPS or s > best_s + 1e-9):
+        balanced = v <= SEARCH_BALANCE_EPS_MIN
+        if balanced and (best_v > SEARCH_BALANCE_EPS_MIN or s > best_s + 1e-9):
             best_s, best_v, best = s, v, state.stops()
             last_best = rounds
             stats.history.append((time.perf_counter() - started, best_s))
             if on_best is not None:
                 on_best(best_s, best)
         threshold = ACCEPT_FRACTION * abs(best_s) * max(0.0, 1.0 - progress)
-        if (balanced and s >= cur_s - threshold) or (cur_v > FEASIBLE_EPS and v < cur_v):
+        if (balanced and s >= cur_s - threshold) or (cur_v > SEARCH_BALANCE_EPS_MIN and v < cur_v):
             cur_s, cur_v, cur = s, v, state.stops()
         else:
             _restore(state, cur)
     stats.rounds += rounds
-    return best_s, best_v <= FEASIBLE_EPS, best
+    return best_s, best_v <= SEARCH_BALANCE_EPS_MIN, best
 
 
 def _restore(state: RouteState, routes: list[list[int]]) -> None:

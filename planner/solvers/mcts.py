@@ -35,9 +35,9 @@ from typing import Any
 import numpy as np
 
 from planner.model.instance import Instance
+from planner.model.tolerances import SEARCH_BALANCE_EPS_MIN
 from planner.planning.plan_data import PlanData, build_solution, plan_data
 from planner.routing.schedules import final_schedules
-from planner.routing.search import FEASIBLE_EPS
 from planner.routing.state import RouteState
 from planner.routing.tree import TreeSearch
 from planner.solvers.greedy import solve_greedy
@@ -106,7 +106,7 @@ def solve_mcts(
     warm = intensify(start_routes, True)
     assert warm is not None
     warm_s, warm_routes = warm
-    if warm_s < start_s or RouteState(data, warm_routes).violation() > FEASIBLE_EPS:
+    if warm_s < start_s or RouteState(data, warm_routes).violation() > SEARCH_BALANCE_EPS_MIN:
         warm_s, warm_routes = start_s, start_routes
     info["warm_score"] = warm_s
     search.seed(warm_routes, warm_s)
@@ -206,5 +206,5 @@ def _try_mip(
     # The MIP may schedule stops differently: the search continues from the score of its
     # routes with default schedules (-inf when only the MIP's schedules balance them), and
     # the MIP's own plan is kept for the end.
-    score = state.score() if state.violation() <= FEASIBLE_EPS else -math.inf
+    score = state.score() if state.violation() <= SEARCH_BALANCE_EPS_MIN else -math.inf
     return score, routes, result

@@ -15,9 +15,10 @@ from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from typing import Any
 
-from planner.evaluation.evaluator import TIME_TOLERANCE_MIN, Evaluation, evaluate, path_problem
+from planner.evaluation.evaluator import Evaluation, evaluate, path_problem
 from planner.model.instance import Instance, Point
 from planner.model.solution import Solution, Sortie
+from planner.model.tolerances import TIME_TOLERANCE_MIN
 
 #: How many balance-repair rounds are tried before giving up.
 MAX_REPAIR_ROUNDS = 40

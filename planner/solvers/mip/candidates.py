@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from planner.evaluation.objective import is_balanced, weighted_score
 from planner.planning.plan_data import PlanData
 from planner.planning.scheduling import Queues, StopSchedule, candidate_schedules, make_schedule
 
@@ -119,6 +120,5 @@ def plan_score(data: PlanData, cands: Candidates, plan: Plan) -> tuple[float, bo
         t += float(data.start_end[v]) if prev < 0 else float(data.to_end[v, prev])
         times.append(t)
     tol = inst.balance_tolerance
-    ok = tol is None or max(times) <= (1.0 + tol) * min(times) + 1e-6
-    score = w.reward * reward - w.delivery_time * delivery - w.makespan * max(times)
-    return score - w.flight_time * flight, ok
+    ok = is_balanced(max(times), min(times), tol)
+    return weighted_score(w, reward, delivery, max(times), flight), ok

@@ -9,9 +9,10 @@ import pytest
 
 from planner.instances.generate import generate, preset_config
 from planner.model.instance import Instance
+from planner.model.tolerances import SEARCH_BALANCE_EPS_MIN
 from planner.planning.plan_data import plan_data
 from planner.routing import RouteState
-from planner.routing.search import FEASIBLE_EPS, local_search, neighbour_lists, perturb
+from planner.routing.search import local_search, neighbour_lists, perturb
 from planner.solvers import solve
 from planner.solvers.greedy import solve_greedy
 from planner.solvers.heuristic import iterated_local_search, routes_of
@@ -32,17 +33,17 @@ def test_local_search_keeps_a_feasible_start_feasible(seed: int) -> None:
     near = neighbour_lists(data, 8)
     rng = np.random.default_rng(seed)
     local_search(state, near, rng)
-    assert state.violation() <= FEASIBLE_EPS
+    assert state.violation() <= SEARCH_BALANCE_EPS_MIN
     assert state.score() >= greedy.evaluation.score - 1e-9
     score, balanced, best = iterated_local_search(
         data, state.stops(), rng, deadline=float("inf"), max_iterations=30, neighbours=near
     )
     assert balanced
-    assert RouteState(data, best).violation() <= FEASIBLE_EPS
+    assert RouteState(data, best).violation() <= SEARCH_BALANCE_EPS_MIN
     assert score >= state.score() - 1e-9
     perturb(state, near, rng, 3)  # may break balance; the search repairs it first
     local_search(state, near, rng)
-    assert state.violation() <= FEASIBLE_EPS
+    assert state.violation() <= SEARCH_BALANCE_EPS_MIN
 
 
 def test_heuristic_is_exact_deterministic_and_beats_greedy() -> None:
