@@ -55,9 +55,12 @@ def register(app: typer.Typer) -> None:
                 raise InputError(f"must be >= 1, got {workers}", field="workers")
             if not time_limit > 0:
                 raise InputError(f"must be > 0, got {time_limit}", field="time_limit")
+            # Every instance is read and validated before any job starts: a bad file is
+            # exit 2 now, not an error row after the other jobs have run.
+            from planner.io.json_io import load_instance
+
             for path in instances:
-                if not path.is_file():
-                    raise InputError("no such file", file=str(path))
+                load_instance(path)
             result = compare(
                 [str(p) for p in instances],
                 _methods(methods),
