@@ -34,7 +34,7 @@ from planner.io.files import read_json
 from planner.model.assignment import assign_customers
 from planner.model.errors import InputError
 from planner.model.instance import Instance, ParkingPoint, Point
-from planner.model.validation import validate_instance
+from planner.model.validation import check_reachable
 
 #: A centre moved out of an obstacle ends this far (km) outside its boundary.
 OUTSIDE_KM = 1e-4
@@ -167,7 +167,7 @@ def place_parking_points(
     out = dataclasses.replace(
         instance, parking_points=tuple(keep + new_points), customers=tuple(customers)
     )
-    validate_instance(out)
+    check_reachable(out)
     after = sum(
         geo.distance(new_points[labels[j]].xy, instance.customers[i].xy) for j, i in enumerate(free)
     )

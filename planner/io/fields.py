@@ -54,18 +54,13 @@ class FieldReader:
         return value
 
     def number(
-        self,
-        key: str,
-        default: float | None = None,
-        *,
-        minimum: float | None = None,
-        positive: bool = False,
+        self, key: str, default: float | None = None, *, minimum: float | None = None
     ) -> float:
         if key not in self.obj and default is not None:
             return default
-        return number(self.raw(key), self._field(key), self.id, minimum=minimum, positive=positive)
+        return number(self.raw(key), self._field(key), self.id, minimum=minimum)
 
-    def integer(self, key: str, *, minimum: int | None = None) -> int:
+    def integer(self, key: str) -> int:
         value = self.raw(key)
         if isinstance(value, bool) or not isinstance(value, int):
             if isinstance(value, float) and value.is_integer():
@@ -74,10 +69,6 @@ class FieldReader:
                 raise InputError(
                     f"must be an integer, got {kind(value)}", field=self._field(key), id=self.id
                 )
-        if minimum is not None and value < minimum:
-            raise InputError(
-                f"must be >= {minimum}, got {value}", field=self._field(key), id=self.id
-            )
         return int(value)
 
     def point(self, key: str) -> Point:
@@ -108,16 +99,16 @@ def kind(value: Any) -> str:
     return type(value).__name__.replace("dict", "object")
 
 
-def number(
-    value: Any, field: str, id: str | None, *, minimum: float | None = None, positive: bool = False
-) -> float:
+def number(value: Any, field: str, id: str | None, *, minimum: float | None = None) -> float:
+    """A finite JSON number as a float (and ``>= minimum`` when one is given).
+
+    Ranges of instance fields are the instance's own rules (:mod:`planner.model.invariants`).
+    """
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise InputError(f"must be a number, got {kind(value)}", field=field, id=id)
     value = float(value)
     if not math.isfinite(value):
         raise InputError(f"must be finite, got {value}", field=field, id=id)
-    if positive and value <= 0:
-        raise InputError(f"must be > 0, got {value}", field=field, id=id)
     if minimum is not None and value < minimum:
         raise InputError(f"must be >= {minimum}, got {value}", field=field, id=id)
     return value
@@ -132,6 +123,3 @@ def point(value: Any, field: str, id: str | None) -> Point:
 def item_id(item: Any, where: str) -> str:
     reader = FieldReader(item, where)
     return reader.string("id")
-
-
-# -- instances -------------------------------------------------------------------------------

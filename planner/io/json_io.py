@@ -1,8 +1,10 @@
 """JSON reading and writing of instances and solutions, with defaults and type checks.
 
 Reading is strict: unknown fields, wrong types and non-finite numbers are errors
-that name the file, the field and the id (spec section 2). Semantic rules (unique
-ids, references, polygons, reachability) live in :mod:`planner.model.validation`.
+that name the file, the field and the id (spec section 2). The instance's own rules
+(numbers in range, unique ids, references, polygons) are checked when the
+:class:`Instance` is constructed (:mod:`planner.model.invariants`), and reachability by
+:func:`planner.model.validation.check_reachable`; errors from both name the file too.
 Writing is atomic (:mod:`planner.io.files`).
 """
 
@@ -25,7 +27,7 @@ from planner.model.instance import (
     Truck,
 )
 from planner.model.solution import Route, Solution, Sortie
-from planner.model.validation import validate_instance
+from planner.model.validation import check_reachable
 
 _INSTANCE_FIELDS = {
     "schema_version",
@@ -64,14 +66,16 @@ def parse_instance(data: Any, *, source: str = "", require_reachable: bool = Tru
         With the file, field and id of the first problem found.
     """
     try:
-        instance = _parse_instance(data)
-        validate_instance(instance, require_reachable=require_reachable)
+        instance = _parse_instance(data)  # the constructor checks the invariants
+        if require_reachable:
+            check_reachable(instance)
     except InputError as err:
         raise err.with_file(source) from None
     return instance
 
 
 def _parse_instance(data: Any) -> Instance:
+    """The instance of ``data``; its parts are read in file order, so errors come in it."""
     top = FieldReader(data, "")
     top.only(_INSTANCE_FIELDS)
     version = top.integer("schema_version")
@@ -80,25 +84,54 @@ def _parse_instance(data: Any) -> Instance:
             f"unsupported schema version {version} (expected 1)", field="schema_version"
         )
     name = top.string("name")
+    trucks = _read_trucks(top)
+    drone = _read_drone(top)
+    parking = _read_parking_points(top)
+    customers = _read_customers(top)
+    obstacles = _read_obstacles(top)
+    horizon = _read_horizon(top)
+    tolerance = _read_balance_tolerance(top)
+    objective = _read_objective(top)
+    return Instance(
+        name=name,
+        trucks=trucks,
+        parking_points=parking,
+        customers=customers,
+        obstacles=obstacles,
+        truck_speed_kmh=top.number("truck_speed_kmh", 40.0),
+        road_factor=top.number("road_factor", 1.0),
+        drone=drone,
+        reward_decay_horizon_min=horizon,
+        balance_tolerance=tolerance,
+        objective=objective,
+    )
 
+
+def _read_trucks(top: FieldReader) -> tuple[Truck, ...]:
     trucks = []
     for i, item in enumerate(top.items("trucks")):
         where = f"trucks[{i}]"
         tid = item_id(item, where)
         r = FieldReader(item, where, tid)
         r.only({"id", "start", "end", "drones"})
-        trucks.append(Truck(tid, r.point("start"), r.point("end"), r.integer("drones", minimum=1)))
+        trucks.append(Truck(tid, r.point("start"), r.point("end"), r.integer("drones")))
+    return tuple(trucks)
 
+
+def _read_drone(top: FieldReader) -> DroneSpec:
     drone = DroneSpec()
-    if top.has("drone"):
-        r = FieldReader(top.raw("drone"), "drone")
-        r.only({"speed_kmh", "max_flight_min", "handling_min"})
-        drone = DroneSpec(
-            speed_kmh=r.number("speed_kmh", drone.speed_kmh, positive=True),
-            max_flight_min=r.number("max_flight_min", drone.max_flight_min, positive=True),
-            handling_min=r.number("handling_min", drone.handling_min, minimum=0.0),
-        )
+    if not top.has("drone"):
+        return drone
+    r = FieldReader(top.raw("drone"), "drone")
+    r.only({"speed_kmh", "max_flight_min", "handling_min"})
+    return DroneSpec(
+        speed_kmh=r.number("speed_kmh", drone.speed_kmh),
+        max_flight_min=r.number("max_flight_min", drone.max_flight_min),
+        handling_min=r.number("handling_min", drone.handling_min),
+    )
 
+
+def _read_parking_points(top: FieldReader) -> tuple[ParkingPoint, ...]:
     parking = []
     for i, item in enumerate(top.items("parking_points")):
         where = f"parking_points[{i}]"
@@ -106,7 +139,10 @@ def _parse_instance(data: Any) -> Instance:
         r = FieldReader(item, where, pid)
         r.only({"id", "x", "y"})
         parking.append(ParkingPoint(pid, r.number("x"), r.number("y")))
+    return tuple(parking)
 
+
+def _read_customers(top: FieldReader) -> tuple[Customer, ...]:
     customers = []
     for i, item in enumerate(top.items("customers", default_empty=True)):
         where = f"customers[{i}]"
@@ -118,10 +154,11 @@ def _parse_instance(data: Any) -> Instance:
             if r.has("parking_point") and r.raw("parking_point") is not None
             else None
         )
-        customers.append(
-            Customer(cid, r.number("x"), r.number("y"), r.number("reward", 10.0, minimum=0.0), pp)
-        )
+        customers.append(Customer(cid, r.number("x"), r.number("y"), r.number("reward", 10.0), pp))
+    return tuple(customers)
 
+
+def _read_obstacles(top: FieldReader) -> tuple[Obstacle, ...]:
     obstacles = []
     for i, item in enumerate(top.items("obstacles", default_empty=True)):
         where = f"obstacles[{i}]"
@@ -131,41 +168,35 @@ def _parse_instance(data: Any) -> Instance:
         poly = r.items("polygon")
         pts = tuple(point(v, f"{where}.polygon[{j}]", oid) for j, v in enumerate(poly))
         obstacles.append(Obstacle(oid, pts))
+    return tuple(obstacles)
 
-    horizon = 480.0
-    if top.has("reward_decay"):
-        r = FieldReader(top.raw("reward_decay"), "reward_decay")
-        r.only({"horizon_min"})
-        horizon = r.number("horizon_min", horizon, positive=True)
 
-    tolerance: float | None = 0.3
-    if top.has("balance_tolerance"):
-        raw = top.raw("balance_tolerance")
-        tolerance = None if raw is None else number(raw, "balance_tolerance", None, minimum=0.0)
+def _read_horizon(top: FieldReader) -> float:
+    if not top.has("reward_decay"):
+        return 480.0
+    r = FieldReader(top.raw("reward_decay"), "reward_decay")
+    r.only({"horizon_min"})
+    return r.number("horizon_min", 480.0)
 
+
+def _read_balance_tolerance(top: FieldReader) -> float | None:
+    if not top.has("balance_tolerance"):
+        return 0.3
+    raw = top.raw("balance_tolerance")
+    return None if raw is None else number(raw, "balance_tolerance", None)
+
+
+def _read_objective(top: FieldReader) -> Objective:
     objective = Objective()
-    if top.has("objective"):
-        r = FieldReader(top.raw("objective"), "objective")
-        r.only({"reward", "delivery_time", "makespan", "flight_time"})
-        objective = Objective(
-            reward=r.number("reward", objective.reward, minimum=0.0),
-            delivery_time=r.number("delivery_time", objective.delivery_time, minimum=0.0),
-            makespan=r.number("makespan", objective.makespan, minimum=0.0),
-            flight_time=r.number("flight_time", objective.flight_time, minimum=0.0),
-        )
-
-    return Instance(
-        name=name,
-        trucks=tuple(trucks),
-        parking_points=tuple(parking),
-        customers=tuple(customers),
-        obstacles=tuple(obstacles),
-        truck_speed_kmh=top.number("truck_speed_kmh", 40.0, positive=True),
-        road_factor=top.number("road_factor", 1.0, minimum=1.0),
-        drone=drone,
-        reward_decay_horizon_min=horizon,
-        balance_tolerance=tolerance,
-        objective=objective,
+    if not top.has("objective"):
+        return objective
+    r = FieldReader(top.raw("objective"), "objective")
+    r.only({"reward", "delivery_time", "makespan", "flight_time"})
+    return Objective(
+        reward=r.number("reward", objective.reward),
+        delivery_time=r.number("delivery_time", objective.delivery_time),
+        makespan=r.number("makespan", objective.makespan),
+        flight_time=r.number("flight_time", objective.flight_time),
     )
 
 

@@ -18,7 +18,6 @@ import numpy as np
 
 from planner.model.errors import InputError
 from planner.model.instance import Instance, Objective, ParkingPoint, Truck
-from planner.model.validation import validate_instance
 
 #: Truck speed of an imported tour: one coordinate unit per minute.
 TSPLIB_SPEED_KMH = 60.0
@@ -64,20 +63,18 @@ def import_tsplib(path: str | os.PathLike[str]) -> Instance:
     name, coords = read_tsplib_coords(path)
     start = (float(coords[0, 0]), float(coords[0, 1]))
     points = tuple(ParkingPoint(str(i + 1), float(x), float(y)) for i, (x, y) in enumerate(coords))
-    instance = Instance(
-        name=name,
-        trucks=(Truck("truck-1", start, start, 1),),
-        parking_points=points,
-        customers=(),
-        truck_speed_kmh=TSPLIB_SPEED_KMH,
-        balance_tolerance=None,
-        objective=Objective(reward=0.0, delivery_time=0.0, makespan=1.0, flight_time=0.0),
-    )
-    try:
-        validate_instance(instance)
+    try:  # no customers, so nothing to reach: the constructor's checks are all there is
+        return Instance(
+            name=name,
+            trucks=(Truck("truck-1", start, start, 1),),
+            parking_points=points,
+            customers=(),
+            truck_speed_kmh=TSPLIB_SPEED_KMH,
+            balance_tolerance=None,
+            objective=Objective(reward=0.0, delivery_time=0.0, makespan=1.0, flight_time=0.0),
+        )
     except InputError as err:
         raise err.with_file(str(path)) from None
-    return instance
 
 
 def tsplib_tour_length(coords: np.ndarray, tour: Sequence[int]) -> int:

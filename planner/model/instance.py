@@ -1,10 +1,13 @@
 """The immutable problem instance (``../shared/spec/MODEL.md`` section 2).
 
-An :class:`Instance` is built by :func:`planner.io.json_io.parse_instance` (or
-:func:`planner.io.json_io.load_instance`), which fills in defaults and validates it once.
-Everything downstream may assume it is valid. Variants are made with
-:func:`dataclasses.replace`; call :func:`planner.model.validation.validate_instance` on
-the result when the change could break an invariant.
+An :class:`Instance` checks its structural invariants when it is constructed
+(:func:`planner.model.invariants.check_invariants`: numbers in range, unique ids,
+references, polygons, nothing inside an obstacle), so ``Instance(...)`` and
+:func:`dataclasses.replace` raise :class:`~planner.model.errors.InputError` naming the
+field and the id. Whether every customer is within drone range of a parking point is
+checked apart, by :func:`planner.model.validation.check_reachable`: the loaders
+(:func:`planner.io.json_io.load_instance`) and generators call it, and ``planner place``
+reads instances that have no parking points yet without it.
 """
 
 from __future__ import annotations
@@ -14,6 +17,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import TYPE_CHECKING, Any, TypeVar
+
+from planner.model.invariants import check_invariants
 
 if TYPE_CHECKING:
     from planner.model.geometry import FlightGeometry
@@ -91,7 +96,7 @@ class Objective:
 
 @dataclass(frozen=True)
 class Instance:
-    """A validated truck–drone delivery instance.
+    """A truck–drone delivery instance; constructing one checks its invariants.
 
     Attributes follow the spec's JSON fields one to one; ``reward_decay_horizon_min``
     is the spec's ``reward_decay.horizon_min``.
@@ -109,6 +114,9 @@ class Instance:
     balance_tolerance: float | None = 0.3
     objective: Objective = field(default_factory=Objective)
     schema_version: int = SCHEMA_VERSION
+
+    def __post_init__(self) -> None:
+        check_invariants(self)
 
     # -- lookups ---------------------------------------------------------------------------
     @cached_property

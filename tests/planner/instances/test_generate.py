@@ -8,7 +8,8 @@ from pathlib import Path
 
 import pytest
 
-from planner.instances.generate import PRESETS, GeneratorConfig, generate, preset_config
+from planner.instances.generate import generate
+from planner.instances.presets import PRESETS, GeneratorConfig, preset_config
 from planner.io.json_io import instance_to_dict, load_instance, parse_instance
 from planner.model.errors import InputError
 from planner.model.instance import Instance
