@@ -15,11 +15,6 @@ from planner.model.instance import Instance
 from planner.model.tolerances import ENDURANCE_TOLERANCE_MIN
 
 
-def round_trip_min(instance: Instance, distance_km: float) -> float:
-    """Round-trip flight minutes of a one-way distance."""
-    return 2.0 * distance_km / instance.drone.speed_kmh * 60.0
-
-
 def assign_customers(instance: Instance) -> dict[str, str | None]:
     """Map each customer id to the parking point that serves it.
 

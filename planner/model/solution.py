@@ -49,7 +49,3 @@ class Solution:
     sorties: tuple[Sortie, ...]
     extra: Mapping[str, Any] = field(default_factory=dict, compare=False)
     schema_version: int = SCHEMA_VERSION
-
-    def route_of(self, truck: str) -> Route | None:
-        """The route of ``truck``, or None when the solution has none."""
-        return next((r for r in self.routes if r.truck == truck), None)
