@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from collections import defaultdict
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -25,12 +26,16 @@ from planner.model.instance import Instance, Point
 from planner.model.solution import Solution
 
 __all__ = [
+    "Deliveries",
     "Evaluation",
     "SortieTiming",
     "StopVisit",
+    "Timeline",
     "Violation",
+    "account_deliveries",
     "evaluate",
     "path_problem",
+    "replay_timeline",
 ]
 
 
@@ -135,14 +140,66 @@ def evaluate(instance: Instance, solution: Solution) -> Evaluation:
     routes = check_routes(instance, solution, chk)
     flights = [sortie_flight(instance, s) for s in solution.sorties]
     check_sorties(instance, solution, routes, flights, chk)
+    timeline = replay_timeline(instance, solution, routes, flights)
+    deliveries = account_deliveries(instance, solution, timeline.sortie_times)
+    # fsum: exactly rounded, so the total does not depend on the order of the sorties.
+    total_flight = math.fsum(f for f in flights if not math.isnan(f))
+    makespan = max(timeline.route_min.values())
+    shortest = min(timeline.route_min.values())
+    _check_balance(instance, timeline.route_min, makespan, shortest, chk)
+    score = weighted_score(
+        instance.objective, deliveries.reward, deliveries.total_min, makespan, total_flight
+    )
+    violations = tuple(chk.items.values())
+    delivered = deliveries.times
+    return Evaluation(
+        feasible=not violations,
+        violations=violations,
+        score=score,
+        total_reward=deliveries.reward,
+        mean_delivery_min=deliveries.total_min / len(delivered) if delivered else 0.0,
+        max_delivery_min=max(delivered, default=0.0),
+        makespan_min=makespan,
+        route_min=timeline.route_min,
+        balance_ratio=_balance_ratio(makespan, shortest),
+        total_flight_min=total_flight,
+        total_delivery_min=deliveries.total_min,
+        truck_travel_min=timeline.travel_min,
+        truck_wait_min=timeline.wait_min,
+        served=len(deliveries.first_min),
+        delivery_min=deliveries.first_min,
+        stops=timeline.stops,
+        sortie_times=timeline.sortie_times,
+    )
 
-    # Sorties grouped per (truck, parking point), in list order: each drone runs its own
-    # queue from the truck's arrival (spec section 4, step 2).
-    queue: dict[tuple[str, str], list[int]] = defaultdict(list)
-    for i, s in enumerate(solution.sorties):
-        queue[(s.truck, s.parking_point)].append(i)
 
-    h = instance.drone.handling_min
+# -- the timeline (spec section 4) -----------------------------------------------------------
+@dataclass(frozen=True)
+class Timeline:
+    """The replayed plan: each truck's route time, its stop visits and the sortie times.
+
+    ``travel_min`` and ``wait_min`` sum the trucks' driving and parked-waiting minutes.
+    """
+
+    route_min: dict[str, float]
+    stops: tuple[StopVisit, ...]
+    sortie_times: tuple[SortieTiming, ...]
+    travel_min: float
+    wait_min: float
+
+
+def replay_timeline(
+    instance: Instance,
+    solution: Solution,
+    routes: dict[str, tuple[str, ...]],
+    flights: list[float],
+) -> Timeline:
+    """Drive every truck's route, running the drone queues at each stop (spec section 4).
+
+    Unknown parking points are skipped; a repeated stop (already a violation) launches
+    nothing. A truck leaves a stop when it and all its drones are done.
+    """
+    queues = _sortie_queues(solution)
     route_min: dict[str, float] = {}
     stops: list[StopVisit] = []
     timings: list[SortieTiming] = []
@@ -159,17 +216,9 @@ def evaluate(instance: Instance, solution: Solution) -> Evaluation:
             leg = instance.truck_minutes(here, p.xy)
             travel_total += leg
             arrive = t + leg
-            clocks: dict[int, float] = {}
-            if pid not in seen:  # a repeated stop (already a violation) launches nothing
-                for i in queue.get((truck.id, pid), ()):
-                    s = solution.sorties[i]
-                    start = clocks.get(s.drone, arrive)
-                    delivered_at = start + h + flights[i] / 2.0
-                    end = start + h + flights[i]
-                    clocks[s.drone] = end
-                    timings.append(SortieTiming(i, start, delivered_at, end, flights[i]))
+            queue = () if pid in seen else queues.get((truck.id, pid), ())
+            depart = _run_drones(instance, solution, queue, flights, arrive, timings)
             seen.add(pid)
-            depart = max([arrive, *clocks.values()])
             wait_total += depart - arrive
             stops.append(StopVisit(truck.id, pid, arrive, depart))
             t = depart
@@ -177,58 +226,98 @@ def evaluate(instance: Instance, solution: Solution) -> Evaluation:
         leg = instance.truck_minutes(here, truck.end)
         travel_total += leg
         route_min[truck.id] = t + leg
+    return Timeline(route_min, tuple(stops), tuple(timings), travel_total, wait_total)
 
-    delivery: dict[str, float] = {}
+
+def _sortie_queues(solution: Solution) -> dict[tuple[str, str], list[int]]:
+    """Sortie indices per (truck, parking point), in list order (spec section 4, step 2)."""
+    queues: dict[tuple[str, str], list[int]] = defaultdict(list)
+    for i, s in enumerate(solution.sorties):
+        queues[(s.truck, s.parking_point)].append(i)
+    return queues
+
+
+def _run_drones(
+    instance: Instance,
+    solution: Solution,
+    queue: Sequence[int],
+    flights: list[float],
+    arrive: float,
+    timings: list[SortieTiming],
+) -> float:
+    """Each drone runs its own queue from the truck's arrival; returns the departure.
+
+    Appends one :class:`SortieTiming` per sortie of ``queue`` to ``timings``.
+    """
+    h = instance.drone.handling_min
+    clocks: dict[int, float] = {}
+    for i in queue:
+        s = solution.sorties[i]
+        start = clocks.get(s.drone, arrive)
+        delivered_at = start + h + flights[i] / 2.0
+        end = start + h + flights[i]
+        clocks[s.drone] = end
+        timings.append(SortieTiming(i, start, delivered_at, end, flights[i]))
+    return max([arrive, *clocks.values()])
+
+
+# -- rewards, deliveries and the balance (spec section 5) ------------------------------------
+@dataclass(frozen=True)
+class Deliveries:
+    """Each known customer's first delivery time, and the decayed reward they earn.
+
+    ``times`` lists the delivery times in instance order; ``total_min`` is their sum.
+    """
+
+    first_min: dict[str, float]
+    reward: float
+    total_min: float
+    times: tuple[float, ...]
+
+
+def account_deliveries(
+    instance: Instance, solution: Solution, timings: Sequence[SortieTiming]
+) -> Deliveries:
+    """The first delivery of each customer and ``sum reward * max(0, 1 - C / horizon)``."""
+    first: dict[str, float] = {}
     for timing in timings:
         cid = solution.sorties[timing.index].customer
-        if cid in instance.customer_index and cid not in delivery:
-            delivery[cid] = timing.delivery_min
-
+        if cid in instance.customer_index and cid not in first:
+            first[cid] = timing.delivery_min
     horizon = instance.reward_decay_horizon_min
     reward = 0.0
-    total_delivery = 0.0
-    delivered = []
+    total = 0.0
+    times = []
     for c in instance.customers:
-        if c.id in delivery:
-            ck = delivery[c.id]
+        if c.id in first:
+            ck = first[c.id]
             reward += c.reward * max(0.0, 1.0 - ck / horizon)
-            total_delivery += ck
-            delivered.append(ck)
-    # fsum: exactly rounded, so the total does not depend on the order of the sorties.
-    total_flight = math.fsum(f for f in flights if not math.isnan(f))
-    makespan = max(route_min.values())
-    shortest = min(route_min.values())
-    ratio = makespan / shortest if shortest > 0 else 1.0 if makespan == 0 else math.inf
+            total += ck
+            times.append(ck)
+    return Deliveries(first, reward, total, tuple(times))
 
+
+def _check_balance(
+    instance: Instance,
+    route_min: dict[str, float],
+    makespan: float,
+    shortest: float,
+    chk: ViolationLog,
+) -> None:
+    """Rule 7: the longest route within ``(1 + balance_tolerance)`` of the shortest."""
     tol = instance.balance_tolerance
-    if not is_balanced(makespan, shortest, tol):
-        longest = max(route_min, key=lambda k: route_min[k])
-        fastest = min(route_min, key=lambda k: route_min[k])
-        chk.add(
-            "balance",
-            (longest, fastest),
-            f"route time {makespan:.6g} of {longest} exceeds "
-            f"(1 + {tol:g}) x {shortest:.6g} of {fastest}",
-        )
-
-    score = weighted_score(instance.objective, reward, total_delivery, makespan, total_flight)
-    violations = tuple(chk.items.values())
-    return Evaluation(
-        feasible=not violations,
-        violations=violations,
-        score=score,
-        total_reward=reward,
-        mean_delivery_min=total_delivery / len(delivered) if delivered else 0.0,
-        max_delivery_min=max(delivered, default=0.0),
-        makespan_min=makespan,
-        route_min=route_min,
-        balance_ratio=ratio,
-        total_flight_min=total_flight,
-        total_delivery_min=total_delivery,
-        truck_travel_min=travel_total,
-        truck_wait_min=wait_total,
-        served=len(delivery),
-        delivery_min=delivery,
-        stops=tuple(stops),
-        sortie_times=tuple(timings),
+    if is_balanced(makespan, shortest, tol):
+        return
+    longest = max(route_min, key=lambda k: route_min[k])
+    fastest = min(route_min, key=lambda k: route_min[k])
+    chk.add(
+        "balance",
+        (longest, fastest),
+        f"route time {makespan:.6g} of {longest} exceeds "
+        f"(1 + {tol:g}) x {shortest:.6g} of {fastest}",
     )
+
+
+def _balance_ratio(makespan: float, shortest: float) -> float:
+    """Longest over shortest route time (1 when all are 0, inf when only the shortest is)."""
+    return makespan / shortest if shortest > 0 else 1.0 if makespan == 0 else math.inf

@@ -96,78 +96,98 @@ def check_sorties(
     flights: list[float],
     chk: ViolationLog,
 ) -> None:
-    """Rules 1 and 3–6."""
+    """Rules 1 and 3–6: each sortie on its own, then how often each customer is served."""
     count: dict[str, int] = defaultdict(int)
-    eps = TIME_TOLERANCE_MIN
     for s, flight in zip(solution.sorties, flights, strict=True):
         count[s.customer] += 1
-        if s.customer not in instance.customer_index:
-            chk.add("unknown_customer", (s.customer,), f"sortie to unknown customer {s.customer!r}")
-            continue
-        customer = instance.customers[instance.customer_index[s.customer]]
-        if s.truck not in instance.truck_index:
-            chk.add(
-                "unknown_truck",
-                (s.truck,),
-                f"sortie to {s.customer!r} from unknown truck {s.truck!r}",
-            )
-            continue
-        if s.parking_point not in instance.parking_index:
-            chk.add(
-                "unknown_parking_point",
-                (s.parking_point,),
-                f"sortie to {s.customer!r} from unknown parking point",
-            )
-            continue
-        if s.parking_point not in routes.get(s.truck, ()):
-            chk.add(
-                "sortie_off_route",
-                (s.customer, s.truck, s.parking_point),
-                f"sortie to {s.customer!r} leaves from {s.parking_point!r}, "
-                f"not a stop of {s.truck!r}",
-            )
-        drones = instance.trucks[instance.truck_index[s.truck]].drones
-        if not 0 <= s.drone < drones:
-            chk.add(
-                "bad_drone",
-                (s.customer, s.truck),
-                f"drone {s.drone} of {s.truck!r} (it has {drones})",
-            )
-        if customer.parking_point is not None and customer.parking_point != s.parking_point:
-            chk.add(
-                "wrong_parking_point",
-                (s.customer, s.parking_point),
-                f"{s.customer!r} must be served from {customer.parking_point!r}, "
-                f"not {s.parking_point!r}",
-            )
-        # A sortie without flight_min already flies the shortest time (sortie_flight).
-        shortest = (
-            flight
-            if s.flight_min is None
-            else instance.shortest_flight_min(s.parking_point, s.customer)
-        )
-        if not flight >= shortest - eps:
-            chk.add(
-                "too_fast",
-                (s.customer,),
-                f"flight {flight:.6g} min is shorter than the shortest {shortest:.6g}",
-            )
-        if not flight <= instance.drone.max_flight_min + eps:
-            chk.add(
-                "endurance",
-                (s.customer,),
-                f"flight {flight:.6g} min exceeds max_flight_min {instance.drone.max_flight_min:g}",
-            )
-        if s.path is not None:
-            problem = path_problem(instance, s, flight)
-            if problem:
-                chk.add("bad_path", (s.customer,), problem)
+        if _known_ids(instance, s, chk):
+            _check_sortie(instance, s, flight, routes, chk)
     for cid, n in count.items():
         if n > 1 and cid in instance.customer_index:
             chk.add("served_twice", (cid,), f"customer {cid!r} is served by {n} sorties")
     for c in instance.customers:
         if count[c.id] == 0:
             chk.add("not_served", (c.id,), f"customer {c.id!r} is not served")
+
+
+def _known_ids(instance: Instance, s: Sortie, chk: ViolationLog) -> bool:
+    """Whether the sortie's customer, truck and parking point exist (the first unknown one
+    is reported; the sortie's other rules are then not checked)."""
+    if s.customer not in instance.customer_index:
+        chk.add("unknown_customer", (s.customer,), f"sortie to unknown customer {s.customer!r}")
+        return False
+    if s.truck not in instance.truck_index:
+        chk.add(
+            "unknown_truck",
+            (s.truck,),
+            f"sortie to {s.customer!r} from unknown truck {s.truck!r}",
+        )
+        return False
+    if s.parking_point not in instance.parking_index:
+        chk.add(
+            "unknown_parking_point",
+            (s.parking_point,),
+            f"sortie to {s.customer!r} from unknown parking point",
+        )
+        return False
+    return True
+
+
+def _check_sortie(
+    instance: Instance,
+    s: Sortie,
+    flight: float,
+    routes: dict[str, tuple[str, ...]],
+    chk: ViolationLog,
+) -> None:
+    """Where a sortie leaves from, which drone flies it, and how long it flies."""
+    if s.parking_point not in routes.get(s.truck, ()):
+        chk.add(
+            "sortie_off_route",
+            (s.customer, s.truck, s.parking_point),
+            f"sortie to {s.customer!r} leaves from {s.parking_point!r}, not a stop of {s.truck!r}",
+        )
+    drones = instance.trucks[instance.truck_index[s.truck]].drones
+    if not 0 <= s.drone < drones:
+        chk.add(
+            "bad_drone", (s.customer, s.truck), f"drone {s.drone} of {s.truck!r} (it has {drones})"
+        )
+    customer = instance.customers[instance.customer_index[s.customer]]
+    if customer.parking_point is not None and customer.parking_point != s.parking_point:
+        chk.add(
+            "wrong_parking_point",
+            (s.customer, s.parking_point),
+            f"{s.customer!r} must be served from {customer.parking_point!r}, "
+            f"not {s.parking_point!r}",
+        )
+    _check_flight(instance, s, flight, chk)
+
+
+def _check_flight(instance: Instance, s: Sortie, flight: float, chk: ViolationLog) -> None:
+    """Not faster than the shortest flight, within the endurance, and a valid stated path."""
+    eps = TIME_TOLERANCE_MIN
+    # A sortie without flight_min already flies the shortest time (sortie_flight).
+    shortest = (
+        flight
+        if s.flight_min is None
+        else instance.shortest_flight_min(s.parking_point, s.customer)
+    )
+    if not flight >= shortest - eps:
+        chk.add(
+            "too_fast",
+            (s.customer,),
+            f"flight {flight:.6g} min is shorter than the shortest {shortest:.6g}",
+        )
+    if not flight <= instance.drone.max_flight_min + eps:
+        chk.add(
+            "endurance",
+            (s.customer,),
+            f"flight {flight:.6g} min exceeds max_flight_min {instance.drone.max_flight_min:g}",
+        )
+    if s.path is not None:
+        problem = path_problem(instance, s, flight)
+        if problem:
+            chk.add("bad_path", (s.customer,), problem)
 
 
 def path_problem(instance: Instance, s: Sortie, flight: float) -> str:
