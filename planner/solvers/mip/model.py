@@ -1,41 +1,31 @@
 """The CP-SAT model behind :mod:`planner.solvers.mip.solver`: candidates, variables, error bound.
 
-Times are integer ticks (``scale`` ticks per minute) and the objective is scaled by an
-integer ``k`` so that every coefficient is an integer: ``score ~= J / (k * scale)``.
-``eps`` bounds ``|J / (k * scale) - score|`` over all plans (``docs/mip.md``).
+Times are integer ticks and the objective is scaled to integers
+(:mod:`planner.solvers.mip.scaling`): ``score ~= J / (k * scale)``, within ``eps``.
+The model, built in this order: each parking point goes to one truck (``x``); each
+(truck, stop) picks one candidate schedule (``z``); each truck's route is a circuit over
+its stops with arrival times ``a`` and route time ``T``; the objective (decayed rewards,
+delivery times, makespan) and a redundant latency flow; then the balance.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from fractions import Fraction
 
 import numpy as np
 from ortools.sat.python import cp_model
 
 from planner.planning.plan_data import PlanData
 from planner.solvers.mip.candidates import Candidates, Plan
-
-#: Largest objective magnitude aimed for (well inside doubles' exact integers).
-OBJECTIVE_LIMIT = 2.0**52
-#: Finest time scale used: ticks per minute.
-MAX_SCALE = 1e6
-
-
-def _rational_scale(values: list[float], max_den: int = 10**7) -> int | None:
-    """Least common denominator of ``values`` when all are (nearly exactly) rational."""
-    k = 1
-    for x in values:
-        if x == 0:
-            continue
-        f = Fraction(x).limit_denominator(max_den)
-        if abs(float(f) - x) > 1e-14 * abs(x):
-            return None
-        k = math.lcm(k, f.denominator)
-        if k > 10**12:
-            return None
-    return k
+from planner.solvers.mip.flow import add_latency_flow
+from planner.solvers.mip.scaling import (
+    ObjectiveWeights,
+    choose_scaling,
+    error_bound,
+    objective_weights,
+    reward_slopes,
+)
 
 
 class MipModel:
@@ -50,41 +40,52 @@ class MipModel:
         padding: bool = False,
     ) -> None:
         self.data, self.cands = data, cands
-        inst = data.instance
-        w = inst.objective
-        horizon = inst.reward_decay_horizon_min
-        n_v, n_p = data.n_trucks, data.n_parking
-        rew = [w.reward * float(r) / horizon for s in data.stops for r in s.reward]
-        n_jobs = len(rew)
-        mag = sum(rew) * horizon + (n_jobs * w.delivery_time + w.makespan) * cands.route_hi
-        mag = max(mag, 1e-9)
-        k = _rational_scale([*rew, w.delivery_time, w.makespan])
-        s = scale if scale is not None else MAX_SCALE
-        if k is not None and scale is None:
-            s = min(MAX_SCALE, 10 ** math.floor(math.log10(OBJECTIVE_LIMIT / (k * mag))))
-        if k is None or s < 1e3:
-            s = min(s, 1e5) if scale is None else s
-            k = max(1, math.floor(OBJECTIVE_LIMIT / (s * mag)))
-        self.scale, self.k = float(s), int(k)
+        rew = reward_slopes(data)
+        scaling = choose_scaling(data, cands, rew, scale)
+        self.scale, self.k = scaling.scale, scaling.k
+        self.ticks = scaling.ticks
+        self.model = cp_model.CpModel()
+        self._hi = self.ticks(cands.route_hi) + 1
+        self._add_stop_assignment()
+        dur, off = self._add_schedule_choice()
+        self._add_routes(dur)
+        self._break_symmetry()
+        weights = objective_weights(data, rew, self.k)
+        self._add_objective(weights, off)
+        cr, cd = weights.reward, weights.delivery
+        if data.n_parking and rew:
+            add_latency_flow(self, [c + cd for c in cr] if any(cr) or cd else [1] * len(rew))
+        self.eps, e_t = error_bound(data, cands, scaling, rew, weights)
+        w = data.instance.objective
+        self.flight_const = w.flight_time * sum(float(np.sum(s.flight_min)) for s in data.stops)
+        self.padding: list[cp_model.IntVar] = []
+        self._add_balance(e_t, padding)
+        self.window_capped = False
 
-        def ticks(x: float) -> int:
-            return round(x * self.scale)
-
-        def err(xs: list[float]) -> float:
-            return max((abs(ticks(x) / self.scale - x) for x in xs), default=0.0)
-
-        m = self.model = cp_model.CpModel()
-        hi = ticks(cands.route_hi) + 1
+    # -- variables and constraints, in the order they are added ------------------------------
+    def _add_stop_assignment(self) -> None:
+        """``x[v][p]``: truck ``v`` visits parking point ``p``; each point has one truck."""
+        m, n_v, n_p = self.model, self.data.n_trucks, self.data.n_parking
         self.x = [[m.new_bool_var(f"x{v}_{p}") for p in range(n_p)] for v in range(n_v)]
         for p in range(n_p):
             m.add_exactly_one(self.x[v][p] for v in range(n_v))
+
+    def _add_schedule_choice(
+        self,
+    ) -> tuple[list[cp_model.LinearExpr], list[list[cp_model.LinearExpr]]]:
+        """``z[(v, p)]``: one candidate schedule per visited stop.
+
+        Returns each stop's duration and each job's delivery offset as linear expressions of
+        the ``z`` (ticks).
+        """
+        m, data, cands, ticks = self.model, self.data, self.cands, self.ticks
         self.z: dict[tuple[int, int], list[cp_model.IntVar]] = {}
         dur: list[cp_model.LinearExpr] = []
         off: list[list[cp_model.LinearExpr]] = []
-        for p in range(n_p):
+        for p in range(data.n_parking):
             terms_d = []
             terms_o: list[list[tuple[cp_model.IntVar, int]]] = [[] for _ in data.stops[p].customers]
-            for v in range(n_v):
+            for v in range(data.n_trucks):
                 zs = [m.new_bool_var(f"z{v}_{p}_{i}") for i in range(len(cands.of(v, p)))]
                 m.add(sum(zs) == self.x[v][p])
                 self.z[(v, p)] = zs
@@ -92,70 +93,88 @@ class MipModel:
                     terms_d.append((zi, ticks(c.duration)))
                     for j, o in enumerate(c.offsets):
                         terms_o[j].append((zi, ticks(float(o))))
-            dur.append(
-                cp_model.LinearExpr.weighted_sum([a for a, _ in terms_d], [b for _, b in terms_d])
-            )
-            off.append(
-                [
-                    cp_model.LinearExpr.weighted_sum([a for a, _ in t], [b for _, b in t])
-                    for t in terms_o
-                ]
-            )
-        self.a = [m.new_int_var(0, hi, f"a{p}") for p in range(n_p)]
-        self.t = [m.new_int_var(0, hi, f"T{v}") for v in range(n_v)]
+            dur.append(_weighted_sum(terms_d))
+            off.append([_weighted_sum(t) for t in terms_o])
+        return dur, off
+
+    def _add_routes(self, dur: list[cp_model.LinearExpr]) -> None:
+        """Arrival times ``a[p]``, route times ``T[v]``, and each truck's circuit of arcs."""
+        m, data = self.model, self.data
+        n_p = data.n_parking
+        self.a = [m.new_int_var(0, self._hi, f"a{p}") for p in range(n_p)]
+        self.t = [m.new_int_var(0, self._hi, f"T{v}") for v in range(data.n_trucks)]
         self.arcs: list[dict[tuple[int, int], cp_model.IntVar]] = []
         self.route_rows: list[list[tuple[cp_model.IntVar, int]]] = []
         self.costs: list[dict[tuple[int, int], int]] = []
-        for v in range(n_v):
-            arcs: dict[tuple[int, int], cp_model.IntVar] = {}
+        for v in range(data.n_trucks):
             if n_p == 0:
-                m.add(self.t[v] == ticks(float(data.start_end[v])))
-                self.arcs.append(arcs)
+                m.add(self.t[v] == self.ticks(float(data.start_end[v])))
+                self.arcs.append({})
                 continue
-            arcs[(0, 0)] = empty = m.new_bool_var(f"empty{v}")
-            m.add(self.t[v] == ticks(float(data.start_end[v]))).only_enforce_if(empty)
-            for p in range(n_p):
-                dep = self.a[p] + dur[p]
-                s_arc = arcs[(0, p + 1)] = m.new_bool_var(f"s{v}_{p}")
-                m.add(self.a[p] == ticks(float(data.from_start[v, p]))).only_enforce_if(s_arc)
-                e_arc = arcs[(p + 1, 0)] = m.new_bool_var(f"e{v}_{p}")
-                m.add(self.t[v] == dep + ticks(float(data.to_end[v, p]))).only_enforce_if(e_arc)
-                for q in range(n_p):
-                    if q != p:
-                        arc = arcs[(p + 1, q + 1)] = m.new_bool_var(f"y{v}_{p}_{q}")
-                        m.add(self.a[q] == dep + ticks(float(data.travel[p, q]))).only_enforce_if(
-                            arc
-                        )
-            lits: list[tuple[int, int, cp_model.LiteralT]] = [
-                (i, j, lit) for (i, j), lit in arcs.items()
-            ]
-            lits += [(p + 1, p + 1, ~self.x[v][p]) for p in range(n_p)]
-            m.add_circuit(lits)
+            arcs = self._add_circuit(v, dur)
             # Redundant, but LP-strong: the route time as a sum over arcs and stops.
-            costs = {(0, 0): float(data.start_end[v])}
-            for p in range(n_p):
-                costs[(0, p + 1)] = float(data.from_start[v, p])
-                costs[(p + 1, 0)] = float(data.to_end[v, p])
-                for q in range(n_p):
-                    costs[(p + 1, q + 1)] = float(data.travel[p, q])
-            self.costs.append({key: ticks(c) for key, c in costs.items()})
-            route = [(lit, ticks(costs[key])) for key, lit in arcs.items()]
+            costs = {key: self.ticks(c) for key, c in self._arc_minutes(v).items()}
+            self.costs.append(costs)
+            route = [(lit, costs[key]) for key, lit in arcs.items()]
             for p in range(n_p):
                 route += [
-                    (zi, ticks(c.duration))
-                    for zi, c in zip(self.z[(v, p)], cands.of(v, p), strict=True)
+                    (zi, self.ticks(c.duration))
+                    for zi, c in zip(self.z[(v, p)], self.cands.of(v, p), strict=True)
                 ]
             self.route_rows.append(route)
             self.arcs.append(arcs)
         for v, row in enumerate(self.route_rows):
-            lits_r, coefs_r = [lit for lit, _ in row], [c for _, c in row]
-            m.add(self.t[v] == cp_model.LinearExpr.weighted_sum(lits_r, coefs_r))
-        self._break_symmetry()
+            m.add(self.t[v] == _weighted_sum(row))
 
-        # objective pieces
-        h_t = ticks(horizon)
-        cr = [round(r * k) for r in rew]
-        cd, cm = round(w.delivery_time * k), round(w.makespan * k)
+    def _add_circuit(
+        self, v: int, dur: list[cp_model.LinearExpr]
+    ) -> dict[tuple[int, int], cp_model.IntVar]:
+        """Truck ``v``'s arcs (node 0 is its depot, node ``p + 1`` stop ``p``), timed."""
+        m, data, ticks = self.model, self.data, self.ticks
+        n_p = data.n_parking
+        arcs: dict[tuple[int, int], cp_model.IntVar] = {}
+        arcs[(0, 0)] = empty = m.new_bool_var(f"empty{v}")
+        m.add(self.t[v] == ticks(float(data.start_end[v]))).only_enforce_if(empty)
+        for p in range(n_p):
+            dep = self.a[p] + dur[p]
+            s_arc = arcs[(0, p + 1)] = m.new_bool_var(f"s{v}_{p}")
+            m.add(self.a[p] == ticks(float(data.from_start[v, p]))).only_enforce_if(s_arc)
+            e_arc = arcs[(p + 1, 0)] = m.new_bool_var(f"e{v}_{p}")
+            m.add(self.t[v] == dep + ticks(float(data.to_end[v, p]))).only_enforce_if(e_arc)
+            for q in range(n_p):
+                if q != p:
+                    arc = arcs[(p + 1, q + 1)] = m.new_bool_var(f"y{v}_{p}_{q}")
+                    m.add(self.a[q] == dep + ticks(float(data.travel[p, q]))).only_enforce_if(arc)
+        lits: list[tuple[int, int, cp_model.LiteralT]] = [
+            (i, j, lit) for (i, j), lit in arcs.items()
+        ]
+        lits += [(p + 1, p + 1, ~self.x[v][p]) for p in range(n_p)]
+        m.add_circuit(lits)
+        return arcs
+
+    def _arc_minutes(self, v: int) -> dict[tuple[int, int], float]:
+        """Truck minutes of every arc of truck ``v`` (the empty route included)."""
+        data = self.data
+        costs = {(0, 0): float(data.start_end[v])}
+        for p in range(data.n_parking):
+            costs[(0, p + 1)] = float(data.from_start[v, p])
+            costs[(p + 1, 0)] = float(data.to_end[v, p])
+            for q in range(data.n_parking):
+                costs[(p + 1, q + 1)] = float(data.travel[p, q])
+        return costs
+
+    def _add_objective(
+        self, weights: ObjectiveWeights, off: list[list[cp_model.LinearExpr]]
+    ) -> None:
+        """Maximise decayed rewards minus delivery times and makespan (integer weights).
+
+        A job's reward is linear in its delivery time ``C`` unless ``C`` can pass the
+        horizon; then ``y = max(0, horizon - C)`` takes an indicator.
+        """
+        m, data, cands = self.model, self.data, self.cands
+        horizon = data.instance.reward_decay_horizon_min
+        h_t = self.ticks(horizon)
+        cr, cd, cm = weights.reward, weights.delivery, weights.makespan
         obj: list[cp_model.LinearExpr] = []
         i = 0
         self.delivery: list[cp_model.LinearExpr] = []
@@ -164,7 +183,9 @@ class MipModel:
                 c_k = self.a[p] + off[p][j]
                 self.delivery.append(c_k)
                 if cr[i]:
-                    max_off = max(float(c.offsets[j]) for v in range(n_v) for c in cands.of(v, p))
+                    max_off = max(
+                        float(c.offsets[j]) for v in range(data.n_trucks) for c in cands.of(v, p)
+                    )
                     if cands.arrive_hi + max_off > horizon:
                         y = m.new_int_var(0, h_t, f"y{i}")
                         b = m.new_bool_var(f"early{i}")  # delivered before the horizon
@@ -179,54 +200,37 @@ class MipModel:
                     obj.append(-cd * c_k)
                 i += 1
         if cm:
-            t_max = m.new_int_var(0, hi, "Tmax")
+            t_max = m.new_int_var(0, self._hi, "Tmax")
             m.add_max_equality(t_max, self.t)
             obj.append(-cm * t_max)
         self.objective = sum(obj) if obj else cp_model.LinearExpr.constant(0)
         m.maximize(self.objective)
-        if n_p and n_jobs:
-            self._latency_flow([c + cd for c in cr] if any(cr) or cd else [1] * n_jobs, ticks)
 
-        # error bound and balance
-        e_tr = err(data.travel.ravel().tolist())
-        e_fs, e_te = err(data.from_start.ravel().tolist()), err(data.to_end.ravel().tolist())
-        e_se = err(data.start_end.tolist())
-        allc = [c for cs in cands.by_stop.values() for c in cs]
-        e_dur = err([c.duration for c in allc])
-        e_off = err([float(o) for c in allc for o in c.offsets])
-        e_c = e_fs + max(n_p - 1, 0) * (e_dur + e_tr) + e_off
-        e_t = max(e_se, e_fs + n_p * e_dur + max(n_p - 1, 0) * e_tr + e_te)
-        e_h = abs(h_t / self.scale - horizon)
-        eps = sum(
-            abs(c / k - r) * horizon + c / k * (e_c + e_h) for c, r in zip(cr, rew, strict=True)
-        )
-        eps += n_jobs * (abs(cd / k - w.delivery_time) * cands.route_hi + cd / k * e_c)
-        eps += abs(cm / k - w.makespan) * cands.route_hi + cm / k * e_t
-        self.eps = float(eps) * (1 + 1e-9) + 1e-12
-        self.flight_const = w.flight_time * sum(float(np.sum(s.flight_min)) for s in data.stops)
-        tol = inst.balance_tolerance
-        self.padding: list[cp_model.IntVar] = []
-        if tol is not None and n_v >= 2:
-            den = 10**6
-            num = math.ceil((1.0 + tol) * den)
-            slack = math.ceil(den * ((2.0 + tol) * e_t + 1e-6) * self.scale) + den
-            t_bal: list[cp_model.LinearExprT] = list(self.t)
-            if padding:
-                t_bal = [self.t[v] + self._pad(v, ticks) for v in range(n_v)]
-            for u in range(n_v):
-                for v in range(n_v):
-                    if u != v:
-                        m.add(den * self.t[u] <= num * t_bal[v] + slack)
-        self.window_capped = False
+    def _add_balance(self, e_t: float, padding: bool) -> None:
+        """``T[u] <= (1 + tol) T[v]`` for every pair, with slack for the ticks' rounding."""
+        tol = self.data.instance.balance_tolerance
+        n_v = self.data.n_trucks
+        if tol is None or n_v < 2:
+            return
+        den = 10**6
+        num = math.ceil((1.0 + tol) * den)
+        slack = math.ceil(den * ((2.0 + tol) * e_t + 1e-6) * self.scale) + den
+        t_bal: list[cp_model.LinearExprT] = list(self.t)
+        if padding:
+            t_bal = [self.t[v] + self._pad(v) for v in range(n_v)]
+        for u in range(n_v):
+            for v in range(n_v):
+                if u != v:
+                    self.model.add(den * self.t[u] <= num * t_bal[v] + slack)
 
-    def _pad(self, v: int, ticks: Callable[[float], int]) -> cp_model.IntVar:
+    def _pad(self, v: int) -> cp_model.IntVar:
         """Relaxation: idle time a longer (non-Pareto) schedule could add to route ``v``.
 
         Any schedule lasts at most the stop's total busy time (one drone does all), so a
         plan with longer stops maps to a Pareto plan plus this much padding, counted in
         the balance only (its makespan and deliveries are no worse).
         """
-        h = self.data.instance.drone.handling_min
+        h, ticks = self.data.instance.drone.handling_min, self.ticks
         terms = []
         for p, stop in enumerate(self.data.stops):
             longest = ticks(float(np.sum(stop.flight_min + h)))
@@ -234,51 +238,9 @@ class MipModel:
                 terms.append((zi, max(0, longest - ticks(c.duration))))
         hi = sum(b for _, b in terms)
         u = self.model.new_int_var(0, hi, f"pad{v}")
-        self.model.add(
-            u <= cp_model.LinearExpr.weighted_sum([a for a, _ in terms], [b for _, b in terms])
-        )
+        self.model.add(u <= _weighted_sum(terms))
         self.padding.append(u)
         return u
-
-    def _latency_flow(self, wt: list[int], ticks: Callable[[float], int]) -> None:
-        """Redundant, LP-strong identity for ``sum_k wt_k a_k`` (a single-commodity flow).
-
-        ``g[v, i, j]`` is the weight of the customers served at ``j`` and after on truck
-        ``v``'s route; then the weighted sum of the customers' stop arrival times is
-        ``sum_arcs cost g + sum_stops dur * (weight after)``, with the weight after a
-        stop split by its chosen schedule so that the product stays linear.
-        """
-        m, data, cands = self.model, self.data, self.cands
-        n_p = data.n_parking
-        first = np.cumsum([0] + [len(s.customers) for s in data.stops])
-        w_p = [sum(wt[first[p] : first[p + 1]]) for p in range(n_p)]
-        total = sum(w_p)
-        if total <= 0:
-            return
-        rhs: list[cp_model.LinearExprT] = []
-        for v, arcs in enumerate(self.arcs):
-            g = {}
-            mine = sum(w_p[p] * self.x[v][p] for p in range(n_p))  # this truck's weight
-            for (i, j), lit in arcs.items():
-                if j == 0:
-                    continue
-                g[(i, j)] = m.new_int_var(0, total, f"g{v}_{i}_{j}")
-                m.add(g[(i, j)] <= (total - (w_p[i - 1] if i else 0)) * lit)
-                m.add(g[(i, j)] >= w_p[j - 1] * lit)
-                m.add(g[(i, j)] <= mine - (w_p[i - 1] * self.x[v][i - 1] if i else 0))
-                rhs.append(self.costs[v][(i, j)] * g[(i, j)])
-            for p in range(n_p):
-                inflow = sum(g[(i, j)] for (i, j) in g if j == p + 1)
-                outflow = sum(g[(i, j)] for (i, j) in g if i == p + 1)
-                m.add(inflow - outflow == w_p[p] * self.x[v][p])
-                hs: list[cp_model.IntVar] = []
-                for zi, c in zip(self.z[(v, p)], cands.of(v, p), strict=True):
-                    h = m.new_int_var(0, total, f"h{v}_{p}_{len(hs)}")
-                    m.add(h <= total * zi)
-                    hs.append(h)
-                    rhs.append(ticks(c.duration) * h)
-                m.add(outflow == sum(hs))
-        m.add(sum(w_p[p] * self.a[p] for p in range(n_p)) == sum(rhs))
 
     def _break_symmetry(self) -> None:
         """Identical trucks (start, end, drones): the first one takes the lowest stop."""
@@ -360,3 +322,7 @@ class MipModel:
         if status not in (cp_model.OPTIMAL, cp_model.INFEASIBLE):
             self.window_capped = True
         return found
+
+
+def _weighted_sum(terms: list[tuple[cp_model.IntVar, int]]) -> cp_model.LinearExpr:
+    return cp_model.LinearExpr.weighted_sum([a for a, _ in terms], [b for _, b in terms])
