@@ -292,3 +292,24 @@ def random_routes(rng: random.Random, n_parking: int, n_trucks: int) -> list[lis
 def close(a: float, b: float) -> bool:
     """Equal to a relative 1e-9."""
     return abs(a - b) <= 1e-9 * max(1.0, abs(b))
+
+
+def round_robin_plan(instance: Instance, method: str = "round-robin") -> Solution:
+    """Parking points dealt to trucks in turn; each stop's customers dealt to its drones."""
+    stops: dict[str, list[str]] = {t.id: [] for t in instance.trucks}
+    owner: dict[str, str] = {}
+    for i, p in enumerate(instance.parking_points):
+        truck = instance.trucks[i % len(instance.trucks)].id
+        stops[truck].append(p.id)
+        owner[p.id] = truck
+    sorties = []
+    count: dict[str, int] = {}
+    for c in instance.customers:
+        assert c.parking_point is not None
+        truck = owner[c.parking_point]
+        drones = instance.trucks[instance.truck_index[truck]].drones
+        k = count.get(c.parking_point, 0)
+        count[c.parking_point] = k + 1
+        sorties.append(Sortie(truck, k % drones, c.parking_point, c.id))
+    routes = tuple(Route(t, tuple(s)) for t, s in stops.items())
+    return Solution(instance.name, method, routes, tuple(sorties))

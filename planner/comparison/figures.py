@@ -109,7 +109,7 @@ def gantt_charts(name: str, runs: Mapping[str, Run]) -> FigureFile:
     """One Gantt chart per method, stacked, on a shared time axis."""
     from matplotlib.figure import Figure
 
-    from planner.plotting.routes import plot_gantt
+    from planner.plotting.timeline import plot_gantt
 
     first = next(iter(runs.values())).instance
     lanes = len(first.trucks) + sum(t.drones for t in first.trucks)
@@ -129,7 +129,7 @@ def delivery_histogram(name: str, runs: Mapping[str, Run]) -> FigureFile:
     """Delivery-time distributions of all methods on shared bins."""
     from matplotlib.figure import Figure
 
-    from planner.plotting.routes import plot_delivery_histogram
+    from planner.plotting.histogram import plot_delivery_histogram
 
     fig = Figure(figsize=(8, 4.2), layout="constrained")
     plot_delivery_histogram({m: r.evaluation for m, r in runs.items()}, ax=fig.add_subplot())

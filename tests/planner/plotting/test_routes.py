@@ -1,4 +1,4 @@
-"""Plots of plans: route maps, Gantt charts and histograms, drawn headless."""
+"""Route maps of plans, drawn headless."""
 
 from __future__ import annotations
 
@@ -9,46 +9,20 @@ import matplotlib
 matplotlib.use("Agg")
 
 import pytest
-from matplotlib.collections import LineCollection, PolyCollection
+from matplotlib.collections import LineCollection
 
 from planner.evaluation.evaluator import Evaluation, evaluate
 from planner.instances.generate import generate, preset_config
 from planner.model.instance import Instance
-from planner.model.solution import Route, Solution, Sortie
-from planner.plotting.routes import (
-    plot_delivery_histogram,
-    plot_gantt,
-    plot_routes,
-    save_axes_png,
-    save_route_plot,
-)
-
-
-def _round_robin(instance: Instance, method: str = "round-robin") -> Solution:
-    """Parking points dealt to trucks in turn; each stop's customers dealt to its drones."""
-    stops: dict[str, list[str]] = {t.id: [] for t in instance.trucks}
-    owner: dict[str, str] = {}
-    for i, p in enumerate(instance.parking_points):
-        truck = instance.trucks[i % len(instance.trucks)].id
-        stops[truck].append(p.id)
-        owner[p.id] = truck
-    sorties = []
-    count: dict[str, int] = {}
-    for c in instance.customers:
-        assert c.parking_point is not None
-        truck = owner[c.parking_point]
-        drones = instance.trucks[instance.truck_index[truck]].drones
-        k = count.get(c.parking_point, 0)
-        count[c.parking_point] = k + 1
-        sorties.append(Sortie(truck, k % drones, c.parking_point, c.id))
-    routes = tuple(Route(t, tuple(s)) for t, s in stops.items())
-    return Solution(instance.name, method, routes, tuple(sorties))
+from planner.model.solution import Solution, Sortie
+from planner.plotting.routes import plot_routes, save_route_plot
+from tests.helpers import round_robin_plan
 
 
 @pytest.fixture(scope="module")
 def case() -> tuple[Instance, Solution, Evaluation]:
     instance = generate(preset_config("paper-s"), 1)
-    solution = _round_robin(instance)
+    solution = round_robin_plan(instance)
     return instance, solution, evaluate(instance, solution)
 
 
@@ -111,34 +85,11 @@ def test_save_route_plot_writes_png(
     assert [p.name for p in out.parent.iterdir()] == ["routes.png"]  # no temp file left
 
 
-def test_gantt_rows(tmp_path: Path, case: tuple[Instance, Solution, Evaluation]) -> None:
-    instance, solution, evaluation = case
-    ax = plot_gantt(instance, solution, evaluation)
-    rows = len(instance.trucks) + sum(t.drones for t in instance.trucks)
-    assert len(ax.get_yticks()) == rows
-    bars = [c for c in ax.collections if isinstance(c, PolyCollection)]
-    n_bars = sum(len(c.get_paths()) for c in bars)
-    stops, legs = len(evaluation.stops), len(evaluation.stops) + len(instance.trucks)
-    assert n_bars == stops + legs + len(solution.sorties)
-    save_axes_png(ax, tmp_path / "gantt.png")
-    assert (tmp_path / "gantt.png").stat().st_size > 1000
-
-
-def test_delivery_histogram(case: tuple[Instance, Solution, Evaluation]) -> None:
-    instance, _, evaluation = case
-    other = evaluate(instance, _round_robin(instance, "again"))
-    ax = plot_delivery_histogram({"round-robin": evaluation, "again": other})
-    labels = ax.get_legend_handles_labels()[1]
-    assert len(labels) == 2 and labels[0].startswith("round-robin (mean")
-    assert len(ax.patches) == 2
-
-
 def test_draws_into_given_axes(case: tuple[Instance, Solution, Evaluation]) -> None:
     from matplotlib.figure import Figure
 
     instance, solution, evaluation = case
     fig = Figure()
-    a, b, c = fig.subplots(1, 3)
+    a, b = fig.subplots(1, 2)
     assert plot_routes(instance, solution, ax=a) is a
-    assert plot_gantt(instance, solution, evaluation, ax=b) is b
-    assert plot_delivery_histogram({"x": evaluation}, ax=c) is c
+    assert plot_routes(instance, solution, evaluation, ax=b) is b
