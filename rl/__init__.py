@@ -1,7 +1,8 @@
 """Multi-drone RL stage: a drone-stop environment, parameter-shared PPO and baselines.
 
-``import rl`` stays light (numpy, gymnasium): the environment classes load on first use
-(module ``__getattr__``), so that the ``planner`` CLI starts fast; torch and
+``import rl`` stays light (numpy, gymnasium): the environment classes and
+:func:`fly_stop` (really :func:`rl.bridge.fly_stop.fly_stop`, signature and all) load on
+first use (module ``__getattr__``), so that the ``planner`` CLI starts fast; torch and
 stable-baselines3 are imported only by :mod:`rl.training.train`, :mod:`rl.agents.policy` and
 :func:`load_policy`.
 """
@@ -22,7 +23,7 @@ from rl.sim.config import (
 
 if TYPE_CHECKING:
     from rl.agents.policy import SharedPolicy
-    from rl.bridge.fly_stop import FlownSortie
+    from rl.bridge.fly_stop import fly_stop
     from rl.envs.drone_stop import DroneStopEnv, DroneStopParallelEnv, parallel_env
 
 GYM_ID = "TruckDrone/DroneStop-v0"
@@ -35,16 +36,24 @@ _LAZY_ENV = ("DroneStopEnv", "DroneStopParallelEnv", "parallel_env")
 
 
 def __getattr__(name: str) -> Any:
-    """The environment classes, imported on first access (PEP 562)."""
+    """The environment classes and :func:`fly_stop`, imported on first access (PEP 562).
+
+    ``fly_stop`` is the bridge's own function, not a wrapper, so its signature is the real
+    one for ``inspect``, IDEs and (through the ``TYPE_CHECKING`` import) mypy.
+    """
     if name in _LAZY_ENV:
         import rl.envs.drone_stop
 
         return getattr(rl.envs.drone_stop, name)
+    if name == "fly_stop":
+        from rl.bridge.fly_stop import fly_stop
+
+        return fly_stop
     raise AttributeError(f"module 'rl' has no attribute {name!r}")
 
 
 def __dir__() -> list[str]:
-    return sorted([*globals(), *_LAZY_ENV])
+    return sorted([*globals(), *_LAZY_ENV, "fly_stop"])
 
 
 def warm_up(options: EnvOptions | None = None) -> None:
@@ -73,13 +82,6 @@ def load_policy(path: str | None = None) -> SharedPolicy:
     from rl.agents.policy import load_policy as _load
 
     return _load(path)
-
-
-def fly_stop(*args: Any, **kwargs: Any) -> list[FlownSortie]:
-    """Fly a real stop with a policy; see :func:`rl.bridge.fly_stop.fly_stop`."""
-    from rl.bridge.fly_stop import fly_stop as _fly
-
-    return _fly(*args, **kwargs)
 
 
 __all__ = [

@@ -1,9 +1,10 @@
 """Flying a real stop of a planner instance with a trained policy (used by the hybrid planner).
 
-:func:`fly_stop` builds a :class:`~rl.sim.config.StopScenario` from the instance, lets the policy
-fly it in the simulator and returns one :class:`FlownSortie` per customer: which drone served
-it, the flown polyline (starting and ending at the parking point, through the customer,
-never inside an obstacle), its flight minutes and whether it succeeded.
+:func:`fly_stop` builds a :class:`~rl.sim.config.StopScenario` from the instance
+(:func:`rl.bridge.scenarios.stop_scenario`), lets the policy fly it in the simulator and
+returns one :class:`FlownSortie` per customer: which drone served it, the flown polyline
+(starting and ending at the parking point, through the customer, never inside an
+obstacle), its flight minutes and whether it succeeded.
 """
 
 from __future__ import annotations
@@ -11,20 +12,23 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
 from planner.model.geometry import polyline_length
 from planner.model.instance import Instance, Point
+from rl.bridge.scenarios import stop_scenario
 from rl.sim.config import EnvOptions, StopScenario
 from rl.sim.drone_sim import DroneSim
 from rl.sim.observations import local_obs
 from rl.sim.world import from_stop
 
 
+@runtime_checkable
 class ActingPolicy(Protocol):
-    """What :func:`fly_stop` needs from a policy."""
+    """What :func:`fly_stop` needs from a policy (runtime-checkable, so that
+    :func:`rl.bridge.flyer.load_flyer` can tell a policy object from a path)."""
 
     options: EnvOptions
 
@@ -158,15 +162,22 @@ def fly_stop(
         from rl.agents.policy import load_policy
 
         policy = load_policy()
-    scenario = StopScenario.from_instance(
+    scenario = stop_scenario(
         instance, parking_point_id, drones, customer_ids, assignment, dt_s=policy.options.dt_s
     )
-    best: list[FlownSortie] | None = None
+    return _best_flight(policy, instance, scenario, seed, retries)
+
+
+def _best_flight(
+    policy: ActingPolicy, instance: Instance, scenario: StopScenario, seed: int, retries: int
+) -> list[FlownSortie]:
+    """The deterministic flight, then up to ``retries`` seeded sampled ones until every
+    customer is served; the best by successes, then by shorter total flight."""
 
     def score(res: list[FlownSortie]) -> tuple[int, float]:
-        """Successes first, then the shorter total flight."""
         return sum(r.success for r in res), -sum(r.flight_min for r in res if r.success)
 
+    best: list[FlownSortie] | None = None
     for attempt in range(retries + 1):
         if attempt > 0 and hasattr(policy, "seed"):
             policy.seed(seed + attempt)

@@ -10,18 +10,17 @@ Three kinds of scenario exist:
   ``np_random`` (the paper's S/M/L settings are :data:`PAPER_SCENARIOS`);
 * :class:`StopScenario` -- an explicit stop (truck position, customers, obstacles), for
   example one stop of a planner :class:`~planner.model.instance.Instance`
-  (:meth:`StopScenario.from_instance`);
+  (built by :func:`rl.bridge.scenarios.stop_scenario`);
 * the name of a paper scenario, ``"paper-s" | "paper-m" | "paper-l"``.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Literal
 
 from planner.model.errors import InputError
-from planner.model.instance import DroneSpec, Instance, Point
+from planner.model.instance import DroneSpec, Point
 
 ActionSet = Literal["4dir", "8dir"]
 Dynamics = Literal["kinematic", "damped"]
@@ -220,86 +219,6 @@ class StopScenario:
                     field="assignment",
                     id=self.name,
                 )
-
-    @classmethod
-    def from_instance(
-        cls,
-        instance: Instance,
-        parking_point_id: str,
-        drones: int,
-        customer_ids: Sequence[str],
-        assignment: Mapping[str, int] | None = None,
-        *,
-        start_min: float = 0.0,
-        dt_s: float = 6.0,
-    ) -> StopScenario:
-        """The stop ``parking_point_id`` of ``instance`` with ``drones`` drones.
-
-        Parameters
-        ----------
-        instance
-            A validated planner instance.
-        parking_point_id
-            Where the truck parks.
-        drones
-            Number of drones launched from the truck.
-        customer_ids
-            Customers served from this stop.
-        assignment
-            Optional ``customer id -> drone index`` forcing who serves whom.
-        start_min
-            Arrival time of the truck (for the reward decay).
-        dt_s
-            Step length, used to size ``max_steps`` to the work at this stop.
-
-        Raises
-        ------
-        InputError
-            Unknown parking point or customer, bad drone count or assignment.
-        """
-        if parking_point_id not in instance.parking_index:
-            raise InputError("unknown parking point", field="parking_point", id=parking_point_id)
-        if drones < 1:
-            raise InputError("must be >= 1", field="drones", id=parking_point_id)
-        if not customer_ids:
-            raise InputError("no customers at this stop", field="customers", id=parking_point_id)
-        if len(set(customer_ids)) != len(customer_ids):
-            raise InputError("customer listed twice", field="customers", id=parking_point_id)
-        pp = instance.parking_points[instance.parking_index[parking_point_id]]
-        custs = []
-        for cid in customer_ids:
-            if cid not in instance.customer_index:
-                raise InputError("unknown customer", field="customers", id=cid)
-            custs.append(instance.customers[instance.customer_index[cid]])
-        assign: tuple[int, ...] | None = None
-        if assignment is not None:
-            missing = [c for c in customer_ids if c not in assignment]
-            if missing:
-                raise InputError("customer has no drone", field="assignment", id=missing[0])
-            extra = [c for c in assignment if c not in set(customer_ids)]
-            if extra:
-                raise InputError("customer is not at this stop", field="assignment", id=extra[0])
-            assign = tuple(int(assignment[c]) for c in customer_ids)
-        # Enough steps for every sortie flown one after another by one drone, twice over.
-        spec = instance.drone
-        work = sum(
-            spec.handling_min + instance.shortest_flight_min(parking_point_id, c.id) for c in custs
-        )
-        steps = int(2.0 * (work + spec.max_flight_min) / (dt_s / 60.0)) + 50
-        return cls(
-            name=f"{instance.name}:{parking_point_id}",
-            truck=pp.xy,
-            n_drones=drones,
-            customers=tuple(c.xy for c in custs),
-            rewards=tuple(c.reward for c in custs),
-            obstacles=tuple(o.polygon for o in instance.obstacles),
-            drone=spec,
-            horizon_min=instance.reward_decay_horizon_min,
-            max_steps=steps,
-            customer_ids=tuple(customer_ids),
-            assignment=assign,
-            start_min=start_min,
-        )
 
 
 Scenario = ScenarioConfig | StopScenario

@@ -13,12 +13,12 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
-from typing import Any
 
 from planner.evaluation.evaluator import Evaluation, evaluate, path_problem
 from planner.model.instance import Instance, Point
 from planner.model.solution import Solution, Sortie
 from planner.model.tolerances import TIME_TOLERANCE_MIN
+from planner.solvers.hybrid.protocol import FlownSortie
 
 #: How many balance-repair rounds are tried before giving up.
 MAX_REPAIR_ROUNDS = 40
@@ -33,8 +33,10 @@ class FlightCheck:
     path: tuple[Point, ...] | None
 
 
-def check_flown(instance: Instance, truck: str, drone: int, pid: str, flown: Any) -> FlightCheck:
-    """Whether a flown sortie (an ``rl.FlownSortie``) obeys the spec's sortie rules.
+def check_flown(
+    instance: Instance, truck: str, drone: int, pid: str, flown: FlownSortie
+) -> FlightCheck:
+    """Whether a flown sortie obeys the spec's sortie rules.
 
     Parameters
     ----------
@@ -43,18 +45,16 @@ def check_flown(instance: Instance, truck: str, drone: int, pid: str, flown: Any
     truck, drone, pid
         Who flies it and from which parking point.
     flown
-        An object with ``customer``, ``path``, ``flight_min`` and ``success``.
+        What the RL stage reports (:class:`~planner.solvers.hybrid.protocol.FlownSortie`).
 
     Returns
     -------
     FlightCheck
         The reason it must fall back ('' when it is fine), and its flight and path.
     """
-    cid = str(flown.customer)
-    if not bool(getattr(flown, "success", False)):
+    if not flown.success:
         return FlightCheck(_failure(instance, flown), None, None)
-    raw_path = getattr(flown, "path", None)
-    flight = getattr(flown, "flight_min", None)
+    raw_path, flight = flown.path, flown.flight_min
     if raw_path is None or len(raw_path) < 2 or flight is None:
         return FlightCheck("no_path", None, None)
     flight = float(flight)
@@ -63,18 +63,19 @@ def check_flown(instance: Instance, truck: str, drone: int, pid: str, flown: Any
         return FlightCheck("non_finite_flight", None, None)
     if flight > instance.drone.max_flight_min + TIME_TOLERANCE_MIN:
         return FlightCheck("endurance", flight, path)
-    if flight < instance.shortest_flight_min(pid, cid) - TIME_TOLERANCE_MIN:
+    if flight < instance.shortest_flight_min(pid, flown.customer) - TIME_TOLERANCE_MIN:
         return FlightCheck("too_fast", flight, path)
-    problem = path_problem(instance, Sortie(truck, drone, pid, cid, flight, path), flight)
+    sortie = Sortie(truck, drone, pid, flown.customer, flight, path)
+    problem = path_problem(instance, sortie, flight)
     if problem:
         return FlightCheck(f"bad_path: {problem}", flight, path)
     return FlightCheck("", flight, path)
 
 
-def _failure(instance: Instance, flown: Any) -> str:
+def _failure(instance: Instance, flown: FlownSortie) -> str:
     """Why the policy's own verdict was failure: not delivered, battery, obstacle, not back."""
-    path = getattr(flown, "path", None) or ()
-    flight = getattr(flown, "flight_min", None)
+    path = flown.path or ()
+    flight = flown.flight_min
     if len(path) < 2:
         return "not_reached"
     if flight is not None and float(flight) > instance.drone.max_flight_min + TIME_TOLERANCE_MIN:

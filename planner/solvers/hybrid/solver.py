@@ -1,14 +1,14 @@
 """The hybrid OR + RL planner: OR decides routes and stop schedules, RL flies the sorties.
 
 1. OR stage: the best available search (``mcts``, else ``heuristic``, else ``greedy``;
-   ``params['or_method']`` picks one) plans with the time left after loading the policy
-   and the expected flying time (25-80 % of the limit; ``params['or_share']`` fixes the
-   share). Its routes and its per-drone sortie queues are kept.
-2. RL stage: at every stop the shared-PPO policy (``rl.load_policy()``, or
-   ``params['policy']``: a path or a policy object) flies that stop's sorties in the RL
-   environment, with the instance's obstacles and the truck's drones
-   (:func:`rl.fly_stop`, assignment = the OR schedule's customer -> drone map).
-   Each flown polyline becomes ``Sortie.path`` and its flown time ``Sortie.flight_min``.
+   ``or_method`` picks one) plans with the time left after loading the policy and the
+   expected flying time (25-80 % of the limit; ``or_share`` fixes the share). Its routes
+   and its per-drone sortie queues are kept.
+2. RL stage: at every stop a :class:`~planner.solvers.hybrid.protocol.StopFlyer` (the
+   shipped shared-PPO policy by default, see :func:`rl.bridge.flyer.load_flyer`) flies
+   that stop's sorties in the RL environment, with the instance's obstacles and the
+   truck's drones (assignment = the OR schedule's customer -> drone map). Each flown
+   polyline becomes ``Sortie.path`` and its flown time ``Sortie.flight_min``.
 3. Fallbacks: a sortie the policy fails (not reached, battery, over endurance, a path
    that breaks the spec's rules) flies the shortest path instead. Fallbacks are counted
    in ``info['fallbacks']`` and in the solution's ``extra``, never silently.
@@ -16,30 +16,32 @@
    again; when flying broke it, detouring RL sorties of the longest route are replaced
    by shortest paths until it holds (``info['balance_fallbacks']``).
 
-With ``params['rl_assign'] = True`` the policy also flies every stop choosing drones
-itself; both variants are scored and the better one is returned
-(``info['assignment']`` says which and by how much).
+With ``rl_assign=True`` the policy also flies every stop choosing drones itself; both
+variants are scored and the better one is returned (``info['assignment']`` says which
+and by how much).
+
+:mod:`rl` is reached only through :mod:`rl.bridge`, imported on first use so that the
+planner works (every sortie a counted fallback) where rl or torch is not installed.
 """
 
 from __future__ import annotations
 
-import importlib
-import importlib.util
 import time
 import warnings
 from collections.abc import Mapping
+from dataclasses import dataclass, field
 from typing import Any
 
-from planner.evaluation.evaluator import evaluate
+from planner.evaluation.evaluator import Evaluation, evaluate
 from planner.model.instance import Instance
-from planner.model.solution import Solution, Sortie
-from planner.solvers.hybrid.flights import (
-    balance_broken,
-    check_flown,
-    count_fallbacks,
-    fallback_sortie,
-    repair_balance,
-)
+from planner.model.solution import Solution
+from planner.solvers import SOLVERS, solver_available
+from planner.solvers.budget import Budget
+from planner.solvers.greedy import solve_greedy
+from planner.solvers.hybrid.flights import balance_broken, repair_balance
+from planner.solvers.hybrid.flying import flight_stats, fly_plan
+from planner.solvers.hybrid.protocol import StopFlyer
+from planner.solvers.params import ParamError, at_least, parse_params
 from planner.solvers.result import SolveResult, make_result
 
 #: OR methods tried in order; the first that is importable and runs is used.
@@ -49,11 +51,50 @@ OR_METHODS = ("mcts", "heuristic", "greedy")
 #: cores: 0.001-0.0032 s, 2026-12-12; a 1.25-4x margin).
 OR_SHARE_MIN, OR_SHARE_MAX = 0.25, 0.8
 RL_SECONDS_PER_SORTIE = 0.004
-_MODULES = {
-    "mcts": "planner.solvers.mcts",
-    "heuristic": "planner.solvers.heuristic",
-    "greedy": "planner.solvers.greedy",
-}
+
+
+@dataclass(frozen=True)
+class HybridParams:
+    """The hybrid's knobs (``params=`` of :func:`solve_hybrid`, ``--param KEY=VALUE``).
+
+    Attributes
+    ----------
+    or_method
+        The OR solver to plan with (any registered method but ``hybrid``); None tries
+        :data:`OR_METHODS` in order.
+    or_share
+        Fixed share of the time limit for the OR stage, in (0, 1]; None sizes it to what
+        flying is expected to leave.
+    or_params
+        Passed to the OR solver as its ``params``.
+    policy
+        Who flies: None for the shipped policy, a path to a trained one, a policy object
+        (what :func:`rl.bridge.flyer.load_flyer` accepts), or a ready
+        :class:`~planner.solvers.hybrid.protocol.StopFlyer`. Typed ``object`` because the
+        planner cannot name rl's policy type; rl.bridge checks it when loading.
+    rl_assign
+        Also let the policy choose the drones, and keep the better of the two plans.
+    rl_retries
+        Sampled re-flights of a stop whose first flight left customers unserved (none
+        once the time limit has passed).
+    """
+
+    or_method: str | None = None
+    or_share: float | None = None
+    or_params: Mapping[str, Any] = field(default_factory=dict)
+    policy: object = None
+    rl_assign: bool = False
+    rl_retries: int = 3
+
+    def __post_init__(self) -> None:
+        if self.or_method is not None and (
+            self.or_method == "hybrid" or self.or_method not in SOLVERS
+        ):
+            others = ", ".join(sorted(m for m in SOLVERS if m != "hybrid"))
+            raise ParamError("or_method", f"must be one of {others}, got {self.or_method!r}")
+        if self.or_share is not None and not 0.0 < self.or_share <= 1.0:
+            raise ParamError("or_share", f"must lie in (0, 1], got {self.or_share}")
+        at_least("rl_retries", self.rl_retries, 0)
 
 
 def solve_hybrid(
@@ -61,7 +102,7 @@ def solve_hybrid(
     *,
     time_limit: float = 10.0,
     seed: int = 0,
-    params: Mapping[str, Any] | None = None,
+    params: Mapping[str, Any] | HybridParams | None = None,
 ) -> SolveResult:
     """Plan with OR, fly every sortie with the RL policy, fall back where it fails.
 
@@ -74,48 +115,148 @@ def solve_hybrid(
     seed
         Seeds the OR stage and the RL rollouts.
     params
-        ``or_method``, ``or_share``, ``or_params`` (passed to the OR solver), ``policy``
-        (path or policy object), ``rl_assign`` (bool) and ``rl_retries`` (sampled re-flights
-        of a stop whose deterministic flight left customers unserved).
+        A :class:`HybridParams` or a mapping of its fields.
 
     Returns
     -------
     SolveResult
         Re-scored by the evaluator; ``info`` holds ``fallbacks``, ``rl_sorties``,
         ``fallback_reasons``, ``balance_broken_by_flying`` and the OR stage's outcome.
+
+    Raises
+    ------
+    planner.model.errors.InputError
+        For an unknown parameter or a bad value (naming it).
     """
-    started = time.perf_counter()
-    params = dict(params or {})
+    hp = parse_params(HybridParams, params, "hybrid")
+    budget = Budget(time_limit)
     info: dict[str, Any] = {}
-    try:  # loaded first, so that torch's import counts against the budget
-        rl = importlib.import_module("rl")
-        policy = _policy(rl, params.get("policy"))
-        _warm_up(rl, policy)
-    except Exception as err:  # the plan is still returned, every sortie a counted fallback
-        warnings.warn(f"hybrid: RL policy unavailable ({err}); all sorties fall back", stacklevel=2)
-        rl, policy = None, None
-        info["rl_error"] = f"{type(err).__name__}: {err}"
-    info["rl_load_s"] = time.perf_counter() - started
-    or_budget = _or_budget(instance, time_limit, info["rl_load_s"], rl is not None, params)
-    or_result, or_errors = _or_stage(instance, or_budget, seed, params)
-    info |= {
-        "or_method": or_result.method,
-        "or_budget_s": or_budget,
-        "or_score": or_result.score,
-        "or_feasible": or_result.evaluation.feasible,
-        "or_runtime_s": or_result.runtime_s,
-    }
-    if or_errors:
-        info["or_errors"] = or_errors
+    flyer = _load_flyer(hp.policy, info)  # first, so that torch's import counts
+    info["rl_load_s"] = budget.elapsed()
+    or_budget = _or_budget(instance, time_limit, info["rl_load_s"], flyer is not None, hp)
+    or_result, or_errors = _or_stage(instance, or_budget, seed, hp)
+    info |= _or_info(or_result, or_budget, or_errors)
     rl_started = time.perf_counter()
-    fly_kw: dict[str, Any] = (
-        {"retries": int(params["rl_retries"])} if "rl_retries" in params else {}
+    solution, evaluation = _fly_variants(
+        instance, or_result.solution, flyer, seed, hp, budget, info
     )
-    # past the time limit each remaining stop is flown once (no sampled re-flights)
-    fly_kw["deadline"] = started + time_limit
-    variants = {"or": _fly(instance, or_result.solution, rl, policy, seed, True, fly_kw)}
-    if params.get("rl_assign") and rl is not None:
-        variants["rl"] = _fly(instance, or_result.solution, rl, policy, seed, False, fly_kw)
+    solution = _keep_balance(instance, solution, evaluation, or_result.evaluation, info)
+    info["rl_runtime_s"] = time.perf_counter() - rl_started
+    info.update(flight_stats(instance, solution))
+    extra = {"hybrid": {k: v for k, v in info.items() if k != "or_errors"}}
+    solution = Solution(solution.instance, "hybrid", solution.routes, solution.sorties, extra)
+    return make_result(
+        instance,
+        solution,
+        method="hybrid",
+        seed=seed,
+        started=budget.start,
+        bound=or_result.bound,  # RL flights are never shorter, so an OR bound stays valid
+        iterations=or_result.iterations,
+        info=info,
+    )
+
+
+def _or_info(result: SolveResult, budget_s: float, errors: list[str]) -> dict[str, Any]:
+    """What the OR stage did, for ``info`` (``or_errors`` only when some method failed)."""
+    info: dict[str, Any] = {
+        "or_method": result.method,
+        "or_budget_s": budget_s,
+        "or_score": result.score,
+        "or_feasible": result.evaluation.feasible,
+        "or_runtime_s": result.runtime_s,
+    }
+    if errors:
+        info["or_errors"] = errors
+    return info
+
+
+def _keep_balance(
+    instance: Instance,
+    solution: Solution,
+    evaluation: Evaluation,
+    or_evaluation: Evaluation,
+    info: dict[str, Any],
+) -> Solution:
+    """``solution`` with the balance repaired when flying broke it (not when OR did)."""
+    broke = balance_broken(evaluation) and not balance_broken(or_evaluation)
+    repaired = 0
+    if broke:
+        solution, evaluation, repaired = repair_balance(instance, solution, evaluation)
+    info["balance_broken_by_flying"] = broke
+    info["balance_repaired"] = broke and not balance_broken(evaluation)
+    info["balance_fallbacks"] = repaired
+    return solution
+
+
+def _load_flyer(spec: object, info: dict[str, Any]) -> StopFlyer | None:
+    """The flyer for ``spec``, warmed up; None (and ``info['rl_error']``) when it fails.
+
+    A failure is a warning, not an error: the plan is still returned, every sortie a
+    counted fallback.
+    """
+    try:
+        if isinstance(spec, StopFlyer):
+            flyer: StopFlyer = spec
+        else:
+            from rl.bridge.flyer import load_flyer
+
+            flyer = load_flyer(spec)
+        flyer.warm_up()  # numba compiles now, so the time counts as loading
+    except Exception as err:
+        warnings.warn(f"hybrid: RL policy unavailable ({err}); all sorties fall back", stacklevel=3)
+        info["rl_error"] = f"{type(err).__name__}: {err}"
+        return None
+    return flyer
+
+
+def _or_budget(
+    instance: Instance, time_limit: float, spent: float, flying: bool, hp: HybridParams
+) -> float:
+    """Seconds for the OR stage: ``or_share`` of the limit when given, else what is left
+    after the expected flying time, between 25 % and 80 % of the limit."""
+    if hp.or_share is not None:
+        return max(time_limit * hp.or_share, 1e-3)
+    flights = len(instance.customers) * (2 if hp.rl_assign else 1)
+    expected = RL_SECONDS_PER_SORTIE * flights if flying else 0.0
+    left = time_limit - spent - expected
+    return max(min(left, OR_SHARE_MAX * time_limit), OR_SHARE_MIN * time_limit, 1e-3)
+
+
+def _or_stage(
+    instance: Instance, time_limit: float, seed: int, hp: HybridParams
+) -> tuple[SolveResult, list[str]]:
+    """The first OR method that is available and runs; errors of the others are kept."""
+    methods = [hp.or_method] if hp.or_method else list(OR_METHODS)
+    errors: list[str] = []
+    for method in methods:
+        if not solver_available(method):
+            errors.append(f"{method}: not available")
+            continue
+        try:
+            result = SOLVERS[method](
+                instance, time_limit=time_limit, seed=seed, params=dict(hp.or_params)
+            )
+            return result, errors
+        except Exception as err:
+            errors.append(f"{method}: {type(err).__name__}: {err}")
+    return solve_greedy(instance, time_limit=time_limit, seed=seed), errors
+
+
+def _fly_variants(
+    instance: Instance,
+    plan: Solution,
+    flyer: StopFlyer | None,
+    seed: int,
+    hp: HybridParams,
+    budget: Budget,
+    info: dict[str, Any],
+) -> tuple[Solution, Evaluation]:
+    """The plan flown with the OR drone assignment and, with ``rl_assign``, with the
+    policy's own; the better of the two (OR's on a tie), scored by the evaluator."""
+    variants = {"or": fly_plan(instance, plan, flyer, seed, True, hp.rl_retries, budget)}
+    if hp.rl_assign and flyer is not None:
+        variants["rl"] = fly_plan(instance, plan, flyer, seed, False, hp.rl_retries, budget)
     scored = {k: (s, evaluate(instance, s)) for k, s in variants.items()}
     chosen = max(scored, key=lambda k: (scored[k][1].feasible, scored[k][1].score, k == "or"))
     if len(scored) > 1:
@@ -124,176 +265,4 @@ def solve_hybrid(
             **{f"{k}_score": ev.score for k, (_, ev) in scored.items()},
             **{f"{k}_feasible": ev.feasible for k, (_, ev) in scored.items()},
         }
-    solution, evaluation = scored[chosen]
-
-    broke = balance_broken(evaluation) and not balance_broken(or_result.evaluation)
-    repaired = 0
-    if broke:
-        solution, evaluation, repaired = repair_balance(instance, solution, evaluation)
-    info["rl_runtime_s"] = time.perf_counter() - rl_started
-    info["balance_broken_by_flying"] = broke
-    info["balance_repaired"] = broke and not balance_broken(evaluation)
-    info["balance_fallbacks"] = repaired
-    info.update(_flight_stats(instance, solution))
-    solution = Solution(
-        solution.instance,
-        "hybrid",
-        solution.routes,
-        solution.sorties,
-        {"hybrid": {k: v for k, v in info.items() if k != "or_errors"}},
-    )
-    return make_result(
-        instance,
-        solution,
-        method="hybrid",
-        seed=seed,
-        started=started,
-        bound=or_result.bound,  # RL flights are never shorter, so an OR bound stays valid
-        iterations=or_result.iterations,
-        info=info,
-    )
-
-
-def _or_budget(
-    instance: Instance, time_limit: float, spent: float, flying: bool, params: Mapping[str, Any]
-) -> float:
-    """Seconds for the OR stage: ``or_share`` of the limit when given, else what is left
-    after the expected flying time, between 25 % and 80 % of the limit."""
-    if "or_share" in params:
-        return max(time_limit * float(params["or_share"]), 1e-3)
-    flights = len(instance.customers) * (2 if params.get("rl_assign") else 1)
-    expected = RL_SECONDS_PER_SORTIE * flights if flying else 0.0
-    left = time_limit - spent - expected
-    return max(min(left, OR_SHARE_MAX * time_limit), OR_SHARE_MIN * time_limit, 1e-3)
-
-
-def _or_stage(
-    instance: Instance, time_limit: float, seed: int, params: Mapping[str, Any]
-) -> tuple[SolveResult, list[str]]:
-    """The first OR method that is available and runs; errors of the others are kept."""
-    methods = [params["or_method"]] if params.get("or_method") else list(OR_METHODS)
-    errors: list[str] = []
-    for method in methods:
-        module = _MODULES.get(method)
-        if module is not None and importlib.util.find_spec(module) is None:
-            errors.append(f"{method}: not available")
-            continue
-        try:
-            from planner.solvers import SOLVERS
-
-            result = SOLVERS[method](
-                instance, time_limit=time_limit, seed=seed, params=dict(params.get("or_params", {}))
-            )
-            return result, errors
-        except Exception as err:
-            errors.append(f"{method}: {type(err).__name__}: {err}")
-    from planner.solvers.greedy import solve_greedy
-
-    return solve_greedy(instance, time_limit=time_limit, seed=seed), errors
-
-
-def _warm_up(rl: Any, policy: Any) -> None:
-    """Have numba compile the environment now: the time then counts as loading."""
-    warm = getattr(rl, "warm_up", None)
-    if warm is not None:
-        warm(getattr(policy, "options", None))
-
-
-def _policy(rl: Any, spec: Any) -> Any:
-    """A policy object: given one, the one at a path, or the shipped default."""
-    if spec is not None and hasattr(spec, "act"):
-        return spec
-    return rl.load_policy(None if spec is None else str(spec))
-
-
-def _fly(
-    instance: Instance,
-    plan: Solution,
-    rl: Any,
-    policy: Any,
-    seed: int,
-    use_or_assignment: bool,
-    fly_kw: Mapping[str, Any],
-) -> Solution:
-    """The plan with each stop's sorties flown by the policy (fallbacks where it fails)."""
-    sorties: list[Sortie] = []
-    stop_no = 0
-    for route in plan.routes:
-        truck = instance.trucks[instance.truck_index[route.truck]]
-        for pid in route.stops:
-            queue = [s for s in plan.sorties if s.truck == truck.id and s.parking_point == pid]
-            if not queue:
-                continue
-            assignment = {s.customer: s.drone for s in queue}
-            flown: dict[str, Any] = {}
-            order: list[str] = [s.customer for s in queue]
-            failure = "rl_unavailable"
-            if rl is not None:
-                try:
-                    results = rl.fly_stop(
-                        policy,
-                        instance,
-                        pid,
-                        truck.drones,
-                        [s.customer for s in queue],
-                        assignment=assignment if use_or_assignment else None,
-                        seed=seed * 10_007 + stop_no,
-                        **_stop_kw(fly_kw),
-                    )
-                    flown = {str(f.customer): f for f in results}
-                    if not use_or_assignment:
-                        order = [str(f.customer) for f in sorted(results, key=_launch)]
-                        order += [c for c in [s.customer for s in queue] if c not in flown]
-                except Exception as err:
-                    failure = f"rl_error: {type(err).__name__}: {err}"
-            stop_no += 1
-            for cid in order:
-                f = flown.get(cid)
-                drone = assignment[cid]
-                if f is not None and not use_or_assignment:
-                    drone = int(getattr(f, "drone", drone))
-                if f is None:
-                    sorties.append(fallback_sortie(instance, truck.id, drone, pid, cid, failure))
-                    continue
-                check = check_flown(instance, truck.id, drone, pid, f)
-                if check.reason:
-                    sorties.append(
-                        fallback_sortie(instance, truck.id, drone, pid, cid, check.reason)
-                    )
-                else:
-                    sorties.append(
-                        Sortie(
-                            truck.id, drone, pid, cid, check.flight_min, check.path, {"rl": True}
-                        )
-                    )
-    return Solution(plan.instance, "hybrid", plan.routes, tuple(sorties))
-
-
-def _stop_kw(fly_kw: Mapping[str, Any]) -> dict[str, Any]:
-    """Keyword arguments of one ``fly_stop`` call: no re-flights once past the deadline."""
-    kw = {k: v for k, v in fly_kw.items() if k != "deadline"}
-    if time.perf_counter() > fly_kw.get("deadline", float("inf")):
-        kw["retries"] = 0
-    return kw
-
-
-def _launch(flown: Any) -> float:
-    """When the policy launched a flight (flights it never launched sort last)."""
-    start = getattr(flown, "start_min", None)
-    return float(start) if start is not None and start == start else float("inf")
-
-
-def _flight_stats(instance: Instance, solution: Solution) -> dict[str, Any]:
-    """Counts of RL and fallback sorties and RL vs shortest-path flight minutes."""
-    reasons = count_fallbacks(solution.sorties)
-    rl_sorties = [s for s in solution.sorties if s.extra.get("rl")]
-    rl_min = sum(s.flight_min or 0.0 for s in rl_sorties)
-    short_min = sum(instance.shortest_flight_min(s.parking_point, s.customer) for s in rl_sorties)
-    return {
-        "rl_sorties": len(rl_sorties),
-        "fallbacks": sum(reasons.values()),
-        "fallback_reasons": reasons,
-        "rl_flight_min": rl_min,
-        "rl_shortest_flight_min": short_min,
-        "rl_extra_flight_pct": 100.0 * (rl_min - short_min) / short_min if short_min else 0.0,
-    }
+    return scored[chosen]

@@ -1,12 +1,16 @@
-"""The hybrid OR + RL planner: feasible plans with flown paths, counted fallbacks, balance."""
+"""The hybrid OR + RL planner: feasible plans with flown paths, counted fallbacks, balance.
+
+Most tests hand the solver a stand-in :class:`~planner.solvers.hybrid.protocol.StopFlyer`
+(a real object of the protocol's shape, no torch); the last ones fly the real policy.
+"""
 
 from __future__ import annotations
 
-import importlib.util
+import math
 import sys
 import time
-import types
-from dataclasses import dataclass
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -15,54 +19,76 @@ import pytest
 
 from planner.evaluation.evaluator import evaluate
 from planner.io.json_io import load_instance
-from planner.model.instance import Instance
-from planner.solvers.hybrid.flights import shortest_sortie_path
-from planner.solvers.hybrid.solver import _or_stage, solve_hybrid
+from planner.model.errors import InputError
+from planner.model.instance import Instance, Point
+from planner.solvers import BUILTIN, SOLVERS, Entry, solve
+from planner.solvers.budget import Budget
+from planner.solvers.hybrid.flights import count_fallbacks, shortest_sortie_path
+from planner.solvers.hybrid.flying import fly_plan
+from planner.solvers.hybrid.protocol import StopFlyer
+from planner.solvers.hybrid.solver import HybridParams, _or_stage, solve_hybrid
 
 ROOT = Path(__file__).resolve().parents[3]
-FAST = {"or_method": "greedy"}
+FAST: dict[str, Any] = {"or_method": "greedy"}
 
 
 def _instance(name: str) -> Instance:
     return load_instance(ROOT / "instances" / f"{name}.json")
 
 
-@dataclass
+@dataclass(frozen=True)
 class Flown:
+    """A flown sortie of the stand-in flyer (the protocol's ``FlownSortie`` shape)."""
+
     customer: str
     drone: int
-    path: tuple[tuple[float, float], ...] | None
+    path: tuple[Point, ...] | None
     flight_min: float | None
     success: bool
+    start_min: float = math.nan
 
 
-def _fake_rl(monkeypatch: pytest.MonkeyPatch, fly: Any) -> list[dict[str, Any]]:
-    """Install a stand-in ``rl`` module whose fly_stop is ``fly``; returns the calls."""
-    calls: list[dict[str, Any]] = []
-    mod = types.ModuleType("rl")
+FlyFn = Callable[[Instance, str, int, list[str], Mapping[str, int] | None], list[Flown]]
+
+
+@dataclass
+class FakeFlyer:
+    """A stop flyer that answers with ``fly`` and records every call."""
+
+    fly: FlyFn
+    calls: list[dict[str, Any]] = field(default_factory=list)
+    warmed: list[int] = field(default_factory=list)
+    warm_s: float = 0.0
+
+    def warm_up(self) -> None:
+        self.warmed.append(len(self.calls))
+        time.sleep(self.warm_s)
 
     def fly_stop(
-        policy: Any,
+        self,
         instance: Instance,
-        pid: str,
+        parking_point_id: str,
         drones: int,
-        customers: list[str],
-        assignment: dict[str, int] | None = None,
-        seed: int = 0,
-        **kw: Any,
+        customer_ids: Sequence[str],
+        *,
+        assignment: Mapping[str, int] | None,
+        seed: int,
+        retries: int,
     ) -> list[Flown]:
-        calls.append(
-            {"pid": pid, "drones": drones, "customers": list(customers), "assignment": assignment}
-        )
-        return fly(instance, pid, drones, customers, assignment)
-
-    mod.fly_stop = fly_stop  # type: ignore[attr-defined]
-    mod.load_policy = lambda path=None: object()  # type: ignore[attr-defined]
-    monkeypatch.setitem(sys.modules, "rl", mod)
-    return calls
+        customers = list(customer_ids)
+        self.calls.append(
+            {"pid": parking_point_id, "drones": drones, "customers": customers,
+             "assignment": assignment, "seed": seed, "retries": retries}
+        )  # fmt: skip
+        return self.fly(instance, parking_point_id, drones, customers, assignment)
 
 
-def _detour(scale: float) -> Any:
+def _is_a_stop_flyer(flyer: FakeFlyer) -> StopFlyer:
+    """mypy checks here that the stand-in has the protocol's shape."""
+    return flyer
+
+
+def _detour(scale: float) -> FlyFn:
     """A fly function that flies the shortest path but states ``scale`` times its time."""
 
     def fly(
@@ -72,24 +98,34 @@ def _detour(scale: float) -> Any:
         for k, cid in enumerate(customers):
             d = assignment[cid] if assignment else k % drones
             t = min(inst.shortest_flight_min(pid, cid) * scale, inst.drone.max_flight_min)
-            out.append(Flown(cid, d, shortest_sortie_path(inst, pid, cid), t, True))
+            out.append(Flown(cid, d, shortest_sortie_path(inst, pid, cid), t, True, float(k)))
         return out
 
     return fly
 
 
-def test_flown_sorties_replace_shortest_ones(monkeypatch: pytest.MonkeyPatch) -> None:
+def _solve(inst: Instance, flyer: Any, limit: float = 1.0, **params: Any) -> Any:
+    return solve_hybrid(inst, time_limit=limit, seed=0, params=FAST | {"policy": flyer} | params)
+
+
+def test_stand_in_satisfies_the_protocol() -> None:
+    assert isinstance(_is_a_stop_flyer(FakeFlyer(_detour(1.0))), StopFlyer)
+
+
+def test_flown_sorties_replace_shortest_ones() -> None:
     inst = _instance("paper-s")
-    calls = _fake_rl(monkeypatch, _detour(1.05))
-    result = solve_hybrid(inst, time_limit=1.0, seed=0, params=FAST)
+    flyer = FakeFlyer(_detour(1.05))
+    result = _solve(inst, flyer)
     assert result.evaluation.feasible, result.evaluation.violations
     assert result.info["rl_sorties"] + result.info["fallbacks"] == len(inst.customers)
     assert all(s.path is not None for s in result.solution.sorties)
     flown = [s for s in result.solution.sorties if s.extra.get("rl")]
     assert flown and all(s.flight_min is not None for s in flown)
-    # the OR schedule's drone map is handed to the policy and kept
-    for call in calls:
+    # the OR schedule's drone map is handed to the flyer and kept; seeds differ per stop
+    for call in flyer.calls:
         assert call["assignment"] is not None and set(call["assignment"]) == set(call["customers"])
+        assert call["retries"] == 3
+    assert len({c["seed"] for c in flyer.calls}) == len(flyer.calls)
     assert (
         result.info["rl_extra_flight_pct"] == pytest.approx(5.0, abs=1e-6)
         or result.info["balance_fallbacks"]
@@ -97,24 +133,22 @@ def test_flown_sorties_replace_shortest_ones(monkeypatch: pytest.MonkeyPatch) ->
     assert result.claimed_score == evaluate(inst, result.solution).score
 
 
-def test_kernels_are_built_while_loading(monkeypatch: pytest.MonkeyPatch) -> None:
-    """rl.warm_up runs once, before the first flight, and its time counts as loading."""
-    inst = _instance("paper-s")
-    calls = _fake_rl(monkeypatch, _detour(1.0))
-    warmed: list[int] = []
-
-    def warm_up(options: Any = None) -> None:
-        warmed.append(len(calls))
-        time.sleep(0.3)
-
-    sys.modules["rl"].warm_up = warm_up  # type: ignore[attr-defined]
-    result = solve_hybrid(inst, time_limit=2.0, seed=0, params=FAST)
-    assert warmed == [0]
-    assert calls
+def test_kernels_are_built_while_loading() -> None:
+    """warm_up runs once, before the first flight, and its time counts as loading."""
+    flyer = FakeFlyer(_detour(1.0), warm_s=0.3)
+    result = _solve(_instance("paper-s"), flyer, limit=2.0)
+    assert flyer.warmed == [0]
+    assert flyer.calls
     assert result.info["rl_load_s"] >= 0.3
 
 
-def test_rule_breaking_flights_fall_back(monkeypatch: pytest.MonkeyPatch) -> None:
+def test_no_reflights_past_the_time_limit() -> None:
+    flyer = FakeFlyer(_detour(1.0), warm_s=0.2)
+    _solve(_instance("paper-s"), flyer, limit=0.1, rl_retries=5)
+    assert flyer.calls and all(c["retries"] == 0 for c in flyer.calls)
+
+
+def test_rule_breaking_flights_fall_back() -> None:
     """Unreached, over-endurance, straight-through-a-building and too-fast flights all fall back."""
     inst = _instance("paper-s")
 
@@ -140,8 +174,7 @@ def test_rule_breaking_flights_fall_back(monkeypatch: pytest.MonkeyPatch) -> Non
                 out.append(Flown(cid, assignment[cid], straight, short + 0.1, True))
         return out
 
-    _fake_rl(monkeypatch, fly)
-    result = solve_hybrid(inst, time_limit=1.0, seed=0, params=FAST)
+    result = _solve(inst, FakeFlyer(fly))
     assert result.evaluation.feasible, result.evaluation.violations
     reasons = result.info["fallback_reasons"]
     assert reasons.get("not_reached", 0) > 0 and reasons.get("endurance", 0) > 0
@@ -153,20 +186,45 @@ def test_rule_breaking_flights_fall_back(monkeypatch: pytest.MonkeyPatch) -> Non
     assert result.solution.extra["hybrid"]["fallbacks"] == result.info["fallbacks"]
 
 
-def test_missing_rl_falls_back_everywhere_and_says_so(monkeypatch: pytest.MonkeyPatch) -> None:
+def test_flyer_error_is_a_counted_fallback() -> None:
     inst = _instance("paper-s")
-    mod = types.ModuleType("rl")  # no load_policy, no fly_stop
-    monkeypatch.setitem(sys.modules, "rl", mod)
-    with pytest.warns(UserWarning, match="RL policy unavailable"):
-        result = solve_hybrid(inst, time_limit=1.0, seed=0, params=FAST)
-    assert "rl_error" in result.info
-    assert result.info["fallbacks"] == len(inst.customers) and result.info["rl_sorties"] == 0
+
+    def fly(*_: Any) -> list[Flown]:
+        raise RuntimeError("simulator exploded")
+
+    result = _solve(inst, FakeFlyer(fly))
+    assert result.info["fallback_reasons"] == {"rl_error": len(inst.customers)}
+    assert all("simulator exploded" in s.extra["fallback"] for s in result.solution.sorties)
     assert result.evaluation.feasible
 
 
-def test_balance_broken_by_flying_is_repaired(monkeypatch: pytest.MonkeyPatch) -> None:
+def test_missing_rl_falls_back_everywhere_and_says_so(monkeypatch: pytest.MonkeyPatch) -> None:
+    inst = _instance("paper-s")
+    monkeypatch.setitem(sys.modules, "rl.bridge.flyer", None)  # as if rl were not installed
+    with pytest.warns(UserWarning, match="RL policy unavailable"):
+        result = solve_hybrid(inst, time_limit=1.0, seed=0, params=FAST)
+    assert "rl_error" in result.info and "ModuleNotFoundError" in result.info["rl_error"]
+    assert result.info["fallbacks"] == len(inst.customers) and result.info["rl_sorties"] == 0
+    assert result.info["fallback_reasons"] == {"rl_unavailable": len(inst.customers)}
+    assert result.evaluation.feasible
+
+
+def test_failed_warm_up_falls_back_everywhere() -> None:
+    class Broken(FakeFlyer):
+        def warm_up(self) -> None:
+            raise OSError("no kernels")
+
+    inst = _instance("paper-s")
+    flyer = Broken(_detour(1.0))
+    with pytest.warns(UserWarning, match="no kernels"):
+        result = _solve(inst, flyer)
+    assert not flyer.calls and result.info["rl_error"] == "OSError: no kernels"
+    assert result.info["fallbacks"] == len(inst.customers)
+
+
+def test_balance_broken_by_flying_is_repaired() -> None:
     inst = _instance("paper-m")
-    or_plan = _or_stage(inst, 1.0, 0, FAST)[0].solution
+    or_plan = _or_stage(inst, 1.0, 0, HybridParams(**FAST))[0].solution
     slow = {s.parking_point for s in or_plan.sorties if s.truck == inst.trucks[0].id}
 
     def fly(
@@ -174,42 +232,94 @@ def test_balance_broken_by_flying_is_repaired(monkeypatch: pytest.MonkeyPatch) -
     ) -> list[Flown]:
         return _detour(3.0 if pid in slow else 1.0)(inst, pid, drones, customers, assignment)
 
-    _fake_rl(monkeypatch, fly)
-    result = solve_hybrid(inst, time_limit=1.0, seed=0, params=FAST)
+    result = _solve(inst, FakeFlyer(fly))
     assert result.info["balance_broken_by_flying"] is True
     assert result.info["balance_repaired"] is True and result.info["balance_fallbacks"] > 0
     assert result.evaluation.feasible
     assert result.info["fallback_reasons"]["balance_repair"] == result.info["balance_fallbacks"]
 
 
-def test_rl_assign_reports_both_variants(monkeypatch: pytest.MonkeyPatch) -> None:
+def test_rl_assign_reports_both_variants() -> None:
     inst = _instance("paper-s")
-    calls = _fake_rl(monkeypatch, _detour(1.1))
-    result = solve_hybrid(inst, time_limit=1.0, seed=0, params=FAST | {"rl_assign": True})
+    flyer = FakeFlyer(_detour(1.1))
+    result = _solve(inst, flyer, rl_assign=True)
     info = result.info["assignment"]
     assert info["chosen"] in ("or", "rl") and {"or_score", "rl_score"} <= set(info)
-    assert any(c["assignment"] is None for c in calls)
+    assert any(c["assignment"] is None for c in flyer.calls)
     assert result.evaluation.feasible
 
 
+def test_customer_nobody_flew_keeps_the_or_drone() -> None:
+    """With the policy choosing drones, an unflown customer comes back as drone -1: its
+    fallback must still name a real drone, or the whole variant would be infeasible."""
+    inst = _instance("paper-s")
+    plan = _or_stage(inst, 1.0, 0, HybridParams(**FAST))[0].solution
+
+    def fly(inst: Instance, pid: str, drones: int, customers: list[str], _: Any) -> list[Flown]:
+        flown = _detour(1.0)(inst, pid, drones, customers[1:], None)
+        return [Flown(customers[0], -1, (), 0.0, False), *flown]
+
+    flown = fly_plan(inst, plan, FakeFlyer(fly), 0, False, 0, Budget(10.0))
+    assert {s.customer for s in flown.sorties} == {s.customer for s in plan.sorties}
+    assert all(0 <= s.drone < inst.trucks[0].drones for s in flown.sorties)
+    assert count_fallbacks(flown.sorties)["not_reached"] >= 1
+    assert "bad_drone" not in {v.code for v in evaluate(inst, flown).violations}
+
+
+# -- params ------------------------------------------------------------------------------
+def test_unknown_param_is_an_input_error_naming_it() -> None:
+    inst = _instance("paper-s")
+    with pytest.raises(InputError) as err:
+        solve_hybrid(inst, time_limit=1.0, params={"rl_retry": 2})
+    assert err.value.field == "params.rl_retry" and err.value.id == "hybrid"
+    with pytest.raises(InputError, match="rl_retry"):
+        solve(inst, "hybrid", time_limit=1.0, params={"rl_retry": 2})
+
+
+@pytest.mark.parametrize(
+    "params",
+    [{"or_method": "hybrid"}, {"or_method": "nope"}, {"or_share": 0.0}, {"or_share": 1.5},
+     {"rl_retries": -1}, {"rl_retries": "3"}, {"rl_assign": "yes"}],
+)  # fmt: skip
+def test_bad_param_values_are_input_errors(params: dict[str, Any]) -> None:
+    with pytest.raises(InputError):
+        solve_hybrid(_instance("paper-s"), time_limit=1.0, params=params)
+
+
+def test_params_object_passes_through() -> None:
+    inst = _instance("paper-s")
+    flyer = FakeFlyer(_detour(1.0))
+    result = solve_hybrid(inst, time_limit=1.0, params=HybridParams("greedy", policy=flyer))
+    assert result.info["or_method"] == "greedy" and flyer.calls
+
+
+def test_or_share_fixes_the_or_budget() -> None:
+    result = _solve(_instance("paper-s"), FakeFlyer(_detour(1.0)), limit=2.0, or_share=0.5)
+    assert result.info["or_budget_s"] == pytest.approx(1.0)
+
+
+def test_unavailable_or_method_is_reported(monkeypatch: pytest.MonkeyPatch) -> None:
+    gone = Entry("planner.solvers.not_installed", "solve", "Params")
+    monkeypatch.setitem(BUILTIN, "mcts", gone)
+
+    def broken(*_: Any, **__: Any) -> Any:
+        raise RuntimeError("heuristic broke")
+
+    monkeypatch.setitem(SOLVERS, "heuristic", broken)
+    result, errors = _or_stage(_instance("paper-s"), 1.0, 0, HybridParams())
+    assert result.method == "greedy"
+    assert errors == ["mcts: not available", "heuristic: RuntimeError: heuristic broke"]
+
+
+def test_bad_value_names_its_param() -> None:
+    with pytest.raises(InputError) as err:
+        solve_hybrid(_instance("paper-s"), time_limit=1.0, params={"or_share": 2.0})
+    assert err.value.field == "params.or_share"
+
+
 # -- with the real RL stage ---------------------------------------------------------------
-def _real_policy() -> Any:
-    if (
-        importlib.util.find_spec("rl.bridge.fly_stop") is None
-        or importlib.util.find_spec("rl.agents.policy") is None
-    ):
-        pytest.skip("rl.bridge.fly_stop / rl.agents.policy not available yet")
-    import rl
-
-    try:
-        return rl.load_policy()
-    except Exception as err:  # no shipped policy yet
-        pytest.skip(f"no shipped RL policy: {err}")
-
-
 @pytest.mark.parametrize("name", ["paper-s", "paper-m"])
 def test_hybrid_with_shipped_policy_is_feasible(name: str) -> None:
-    _real_policy()
     inst = _instance(name)
     result = solve_hybrid(inst, time_limit=2.0, seed=0, params=FAST)
     ev = evaluate(inst, result.solution)
@@ -233,8 +343,7 @@ class HoverPolicy:
 
 
 def test_hovering_policy_falls_back_on_every_sortie() -> None:
-    if importlib.util.find_spec("rl.bridge.fly_stop") is None:
-        pytest.skip("rl.bridge.fly_stop not available yet")
+    """A raw policy object as ``policy``: rl.bridge wraps it in a flyer."""
     from rl.sim.config import EnvOptions
 
     hover = HoverPolicy(EnvOptions())
@@ -251,11 +360,6 @@ def test_hovering_policy_falls_back_on_every_sortie() -> None:
 @pytest.fixture(scope="module")
 def barely_trained(tmp_path_factory: pytest.TempPathFactory) -> str:
     """A policy trained for a few thousand steps: it flies, often badly."""
-    if (
-        importlib.util.find_spec("rl.training.train") is None
-        or importlib.util.find_spec("rl.bridge.fly_stop") is None
-    ):
-        pytest.skip("rl.training.train / rl.bridge.fly_stop not available yet")
     from rl.training.train import TrainConfig, train
 
     out = tmp_path_factory.mktemp("policy")
