@@ -18,7 +18,7 @@ from typing import Any
 
 from planner.comparison.jobs import Job, execute, file_sha256
 from planner.comparison.outcome import Comparison
-from planner.comparison.rows import RowLog, csv_text, read_rows, row_key
+from planner.comparison.rows import Key, RowLog, csv_text, read_rows, row_key
 from planner.io.files import write_json_atomic, write_text_atomic
 
 #: Methods a comparison runs when none are named.
@@ -66,53 +66,21 @@ def compare(
     Comparison
         The rows of this comparison and the written files.
     """
-    from planner.solvers import SOLVERS
-
-    unknown = [m for m in methods if m not in SOLVERS]
-    if unknown:
-        from planner.model.errors import InputError
-
-        raise InputError(
-            f"unknown method (choose from {', '.join(sorted(SOLVERS))})",
-            field="methods",
-            id=unknown[0],
-        )
+    _check_methods(methods)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    jobs = [
-        Job(
-            str(path),
-            file_sha256(path),
-            m,
-            seed,
-            float(time_limit),
-            str(out),
-            dict((params or {}).get(m, {})),
-            limit_threads=workers > 1 or ray_address is not None,
-        )
-        for path in instances
-        for m in methods
-        for seed in range(seeds)
-    ]
+    parallel = workers > 1 or ray_address is not None
+    jobs = _jobs(instances, methods, seeds, time_limit, out, params or {}, parallel)
     csv_path = out / "results.csv"
     done = {row_key(r): r for r in read_rows(csv_path) if not r.get("error")}
     todo = [j for j in jobs if j.key not in done]
-    log = RowLog(csv_path)
-    fresh: dict[tuple[str, str, int, float], dict[str, Any]] = {}
     started = time.perf_counter()
-    try:
-        with _progress(progress, len(todo)) as advance:
-            for row in execute(todo, workers, ray_address):
-                log.append(row)
-                fresh[row_key(row)] = row
-                advance(f"{row['instance']} {row['method']} s{row['seed']}")
-    finally:
-        log.close()
+    computed = _run_jobs(todo, csv_path, workers, ray_address, progress)
     every = {row_key(r): r for r in read_rows(csv_path)}  # last row per job wins
     write_text_atomic(csv_path, csv_text(every.values()))
     # a reused row names the instance file as given now (same bytes, maybe another path)
     rows = [every[j.key] | {"instance_file": j.instance_file} for j in jobs if j.key in every]
-    comparison = Comparison(out, rows, computed=len(fresh), reused=len(jobs) - len(todo))
+    comparison = Comparison(out, rows, computed=computed, reused=len(jobs) - len(todo))
     comparison.files["csv"] = csv_path
     meta = {
         "time_limit": time_limit,
@@ -132,6 +100,65 @@ def compare(
 
         comparison.files.update(write_reports(comparison, meta))
     return comparison
+
+
+def _check_methods(methods: Sequence[str]) -> None:
+    """Raise :class:`InputError` naming the first method no solver is registered for."""
+    from planner.solvers import SOLVERS
+
+    unknown = [m for m in methods if m not in SOLVERS]
+    if unknown:
+        from planner.model.errors import InputError
+
+        raise InputError(
+            f"unknown method (choose from {', '.join(sorted(SOLVERS))})",
+            field="methods",
+            id=unknown[0],
+        )
+
+
+def _jobs(
+    instances: Sequence[str | os.PathLike[str]],
+    methods: Sequence[str],
+    seeds: int,
+    time_limit: float,
+    out: Path,
+    params: Mapping[str, Mapping[str, Any]],
+    parallel: bool,
+) -> list[Job]:
+    """Every ``instance x method x seed``, in that order (parallel jobs limit their threads)."""
+    return [
+        Job(
+            str(path),
+            file_sha256(path),
+            m,
+            seed,
+            float(time_limit),
+            str(out),
+            dict(params.get(m, {})),
+            limit_threads=parallel,
+        )
+        for path in instances
+        for m in methods
+        for seed in range(seeds)
+    ]
+
+
+def _run_jobs(
+    todo: list[Job], csv_path: Path, workers: int, ray_address: str | None, progress: bool
+) -> int:
+    """Run ``todo``, appending each row to ``csv_path`` as it finishes; how many ran."""
+    log = RowLog(csv_path)
+    fresh: set[Key] = set()
+    try:
+        with _progress(progress, len(todo)) as advance:
+            for row in execute(todo, workers, ray_address):
+                log.append(row)
+                fresh.add(row_key(row))
+                advance(f"{row['instance']} {row['method']} s{row['seed']}")
+    finally:
+        log.close()
+    return len(fresh)
 
 
 class _progress:
