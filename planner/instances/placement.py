@@ -121,7 +121,6 @@ def place_parking_points(
     InputError
         When ``max_points`` points (or the candidates) cannot keep everyone in range.
     """
-    geo = instance.geometry
     free = [
         i
         for i, c in enumerate(instance.customers)
@@ -129,14 +128,35 @@ def place_parking_points(
     ]
     before = _flight_before(instance, free) if instance.parking_points else None
     xy = np.array([instance.customers[i].xy for i in free], dtype=float).reshape(-1, 2)
-    limit = instance.max_flight_km * (1 - 1e-9)
-    rng = np.random.default_rng(seed)
     cand = None if candidates is None else np.asarray(candidates, dtype=float).reshape(-1, 2)
     cap = len(free) if max_points is None else max_points
     k = min(cap, max(1, _points_before(instance, free))) if len(free) else 0
+    centres, labels = _clusters_in_range(instance, xy, k, cap, cand, np.random.default_rng(seed))
+    out, new_points = _with_new_points(instance, free, centres, labels)
+    check_reachable(out)
+    geo = instance.geometry
+    after = sum(
+        geo.distance(new_points[labels[j]].xy, instance.customers[i].xy) for j, i in enumerate(free)
+    )
+    return PlacementResult(out, before, float(after), tuple(p.id for p in new_points))
+
+
+def _clusters_in_range(
+    instance: Instance,
+    xy: np.ndarray,
+    k: int,
+    cap: int,
+    cand: np.ndarray | None,
+    rng: np.random.Generator,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Centres and labels of the fewest clusters (from ``k``) that keep everyone in range.
+
+    Each round adds as many clusters as left a customer out of range.
+    """
+    limit = instance.max_flight_km * (1 - 1e-9)
     centres = np.zeros((0, 2))
-    labels = np.zeros(len(free), dtype=int)
-    while len(free):
+    labels = np.zeros(len(xy), dtype=int)
+    while len(xy):
         if k > cap:
             raise InputError(
                 f"{cap} parking points cannot keep every customer within drone range",
@@ -147,6 +167,16 @@ def place_parking_points(
         if not bad:
             break
         k += len(bad)
+    return centres, labels
+
+
+def _with_new_points(
+    instance: Instance, free: list[int], centres: np.ndarray, labels: np.ndarray
+) -> tuple[Instance, list[ParkingPoint]]:
+    """The instance with a parking point per centre serving its cluster, and those points.
+
+    Parking points that still serve a fixed customer stay; the others are dropped.
+    """
     used = {p.id for p in instance.parking_points}
     keep = (
         [
@@ -167,11 +197,7 @@ def place_parking_points(
     out = dataclasses.replace(
         instance, parking_points=tuple(keep + new_points), customers=tuple(customers)
     )
-    check_reachable(out)
-    after = sum(
-        geo.distance(new_points[labels[j]].xy, instance.customers[i].xy) for j, i in enumerate(free)
-    )
-    return PlacementResult(out, before, float(after), tuple(new_ids))
+    return out, new_points
 
 
 def _points_before(instance: Instance, free: list[int]) -> int:
