@@ -1,8 +1,10 @@
 """The problem itself: instances, solutions and the rules every layer shares.
 
-``instance`` (the frozen :class:`~.instance.Instance` and its parts), ``solution``
-(routes and sorties), ``errors`` (:class:`~.errors.InputError`, the one error type for
-bad input), ``validation`` (the invariants an instance must satisfy), ``geometry``
+``instance`` (the frozen :class:`~.instance.Instance` and its parts), ``invariants``
+(the structural rules an instance checks when it is constructed), ``solution`` (routes
+and sorties), ``errors`` (:class:`~.errors.InputError`, the one error type for bad
+input), ``validation`` (reachability: every customer within drone range, checked apart
+because ``planner place`` reads instances without parking points), ``geometry``
 (obstacle-aware flight distances and paths), ``assignment`` (which parking point serves
 each customer: a model rule, because validation needs it to reject unreachable
 customers) and ``tolerances`` (every numeric tolerance of the model, in one place).
