@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Annotated, Any
 
 import typer
+import typer.core
 from rich.console import Console
 
 from planner.model.errors import InputError
@@ -30,7 +31,9 @@ console = Console()
 EXIT_INFEASIBLE = 3
 
 
-def _command(name: str | None = None) -> Callable[[Callable[..., int]], Callable[..., None]]:
+def _command(
+    name: str | None = None, cls: type[typer.core.TyperCommand] | None = None
+) -> Callable[[Callable[..., int]], Callable[..., None]]:
     """Register a command whose InputError becomes one stderr line and exit status 2."""
 
     def decorate(fn: Callable[..., int]) -> Callable[..., None]:
@@ -44,7 +47,7 @@ def _command(name: str | None = None) -> Callable[[Callable[..., int]], Callable
             if code:
                 raise typer.Exit(code)
 
-        app.command(name)(run)
+        app.command(name, cls=cls)(run)
         return run
 
     return decorate
@@ -56,7 +59,52 @@ def _method_help() -> str:
     return "Method: " + ", ".join(sorted(SOLVERS))
 
 
-@_command()
+def _params_help() -> str:
+    """Every method's parameters and defaults (imports the solver modules)."""
+    from planner.solvers import SOLVERS, params_class
+    from planner.solvers.params import describe
+
+    lines = ["Parameters of each method (--param KEY=VALUE; VALUE is JSON or a plain string):"]
+    for method in sorted(SOLVERS):
+        try:
+            cls = params_class(method)
+        except ImportError:
+            lines.append(f"{method}: not available")
+            continue
+        lines.append(f"{method}: {describe(cls) if cls is not None else 'free-form mapping'}")
+    return "\n\n".join(lines)
+
+
+class _SolveCommand(typer.core.TyperCommand):
+    """``planner solve``, whose help ends with :func:`_params_help`, made when the help is
+    shown: importing every solver at start-up would slow down every command."""
+
+    # Any: typer 0.29 types these with its vendored click, which it does not export.
+    def format_help(self, ctx: Any, formatter: Any) -> None:
+        self.epilog = _params_help()
+        super().format_help(ctx, formatter)
+
+
+def parse_param_items(items: list[str]) -> dict[str, Any]:
+    """``--param KEY=VALUE`` items as a mapping (values by :func:`parse_cli_value`).
+
+    Raises
+    ------
+    InputError
+        For an item without ``=`` or with an empty key.
+    """
+    from planner.solvers.params import parse_cli_value
+
+    params: dict[str, Any] = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise InputError(f"expected KEY=VALUE, got {item!r}", field="--param")
+        params[key.strip()] = parse_cli_value(value)
+    return params
+
+
+@_command(cls=_SolveCommand)
 def solve(
     instance: Annotated[Path, typer.Argument(help="Instance JSON file.")],
     method: Annotated[str | None, typer.Option("-m", "--method", help=_method_help())] = None,
@@ -70,23 +118,34 @@ def solve(
     rl_assign: Annotated[
         bool, typer.Option("--rl-assign", help="Let the policy pick drones (hybrid).")
     ] = False,
+    param: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--param",
+            metavar="KEY=VALUE",
+            help="A solver parameter (repeatable); the list is at the end of this help.",
+        ),
+    ] = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print the evaluation as JSON.")] = False,
 ) -> int:
     """Solve an instance and print the evaluator's summary."""
     from planner.cli.tables import result_table
     from planner.io.json_io import load_instance, save_solution, solution_to_dict
-    from planner.solvers import DEFAULT_METHOD
+    from planner.solvers import DEFAULT_METHOD, params_class
     from planner.solvers import solve as run_solve
+    from planner.solvers.params import parse_params
 
-    inst = load_instance(instance)
-    params: dict[str, Any] = {}
+    method = method or DEFAULT_METHOD
+    params = parse_param_items(param or [])
     if policy is not None:
         params["policy"] = str(policy)
     if rl_assign:
         params["rl_assign"] = True
-    result = run_solve(
-        inst, method or DEFAULT_METHOD, time_limit=time_limit, seed=seed, params=params
-    )
+    cls = params_class(method)  # bad parameters fail before the instance is read
+    if cls is not None:
+        parse_params(cls, params, method)
+    inst = load_instance(instance)
+    result = run_solve(inst, method, time_limit=time_limit, seed=seed, params=params)
     # No wall-clock time in the file: the same seed must give a byte-identical solution.
     extra = {
         "status": result.status.value,

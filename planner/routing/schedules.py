@@ -16,16 +16,14 @@ always a candidate, so the plan never gets worse.
 
 from __future__ import annotations
 
-import math
-import time
-from collections.abc import Mapping, Sequence
-from typing import Any
+from collections.abc import Sequence
 
 import numpy as np
 
 from planner.model.tolerances import SEARCH_BALANCE_EPS_MIN
 from planner.planning.plan_data import PlanData
 from planner.planning.scheduling import Queues
+from planner.routing.budget import TimeBudget, out_of_time
 from planner.routing.state import RouteState
 
 #: (truck, parking point) -> queues that replace the default schedule.
@@ -49,7 +47,7 @@ def _stop_value(data: PlanData, p: int, arrive: float, offsets: np.ndarray) -> f
 
 
 def polish_schedules(
-    data: PlanData, routes: Sequence[Sequence[int]], *, deadline: float = float("inf")
+    data: PlanData, routes: Sequence[Sequence[int]], *, budget: TimeBudget | None = None
 ) -> tuple[float, Schedules]:
     """Score and per-stop schedules of ``routes`` after one pass of schedule choice.
 
@@ -59,8 +57,8 @@ def polish_schedules(
         The planning data.
     routes
         Index routes, one per truck (they are not changed).
-    deadline
-        ``time.perf_counter()`` value after which the remaining stops keep their defaults.
+    budget
+        Once it has run out, the remaining stops keep their defaults (None: no limit).
 
     Returns
     -------
@@ -83,7 +81,7 @@ def polish_schedules(
             d0 = table.duration[p]
             default = table.value(p, arrive)
             best: tuple[float, float, float, Queues | None] = (0.0, default, d0, None)
-            if time.perf_counter() < deadline:
+            if not out_of_time(budget):
                 rest0 = _rest(state, v, i + 1, n, shift)
                 for cand in data.pareto_schedules(v, p):
                     extra = cand.duration - d0
@@ -112,19 +110,18 @@ def final_schedules(
     data: PlanData,
     routes: Sequence[Sequence[int]],
     score: float,
-    params: Mapping[str, Any],
     *,
-    started: float,
-    time_limit: float,
+    polish: bool,
+    budget: TimeBudget | None,
     deterministic: bool,
 ) -> tuple[float, Schedules]:
     """The searches' last step: :func:`polish_schedules` on their best ``routes``.
 
-    ``params["schedules"] = False`` keeps the default schedules (``score`` unchanged). With
-    an iteration budget (``deterministic``) the pass ignores the clock, so that the result
-    does not depend on it; otherwise it stops at ``started + time_limit``.
+    ``polish=False`` (the solvers' ``schedules`` parameter) keeps the default schedules
+    (``score`` unchanged). With an iteration budget (``deterministic``) the pass ignores
+    the clock, so that the result does not depend on it; otherwise it stops when
+    ``budget`` (the solve's whole time limit) runs out.
     """
-    if not params.get("schedules", True):
+    if not polish:
         return score, {}
-    end = math.inf if deterministic else started + time_limit
-    return polish_schedules(data, routes, deadline=end)
+    return polish_schedules(data, routes, budget=None if deterministic else budget)

@@ -12,13 +12,13 @@ search after a small perturbation only revisits the affected part of the plan.
 
 from __future__ import annotations
 
-import time
 from collections.abc import Iterable, Iterator
 
 import numpy as np
 
 from planner.model.tolerances import IMPROVE_EPS, SEARCH_BALANCE_EPS_MIN
 from planner.planning.plan_data import PlanData
+from planner.routing.budget import TimeBudget, out_of_time
 from planner.routing.moves import exchange, relocate, two_opt, two_opt_star
 from planner.routing.state import Changes, RouteState
 
@@ -102,10 +102,12 @@ def local_search(
     neighbours: list[list[int]],
     rng: np.random.Generator,
     *,
-    deadline: float = float("inf"),
+    budget: TimeBudget | None = None,
     active: Iterable[int] | None = None,
 ) -> int:
-    """Improve ``state`` in place until no granular move helps; returns moves priced."""
+    """Improve ``state`` in place until no granular move helps or ``budget`` runs out
+    (checked before each stop, so one stop's moves are always priced through); returns
+    the number of moves priced."""
     where = locate(state)
     pending = list(range(len(where))) if active is None else sorted(set(active))
     rng.shuffle(pending)
@@ -113,7 +115,7 @@ def local_search(
     score, viol = state.score(), state.violation()
     priced = 0
     while pending:
-        if time.perf_counter() > deadline:
+        if out_of_time(budget):
             break
         u = pending.pop()
         queued.discard(u)

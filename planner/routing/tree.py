@@ -15,17 +15,53 @@ sampled stop with a small probability per step: a few random relocations) or *fr
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
 from planner.model.tolerances import SEARCH_BALANCE_EPS_MIN
 from planner.planning.plan_data import PlanData
+from planner.routing.budget import TimeBudget
 from planner.routing.construct import Builder, actions_of
 from planner.routing.search import changed_stops, local_search, neighbour_lists
 from planner.routing.state import RouteState
 
 #: Nearest parking points per stop in the polishing local search.
 NEIGHBOURS = 12
+
+
+@dataclass(frozen=True)
+class TreeOptions:
+    """The tree's knobs (see the module docstring); their defaults are MCTS's.
+
+    :class:`planner.solvers.mcts.MctsParams` extends this class and checks the ranges:
+    this one only carries the values.
+
+    Attributes
+    ----------
+    candidates
+        Stops ranked by reward-per-minute ratio among a node's actions.
+    widen
+        Progressive widening: a node opens ``1 + widen * sqrt(visits)`` actions.
+    exploration
+        UCT's exploration constant on values normalised to ``[0, 1]``.
+    temperature
+        Softmax temperature of the rollout policy (scaled by a random 0.5-1.5).
+    deviations
+        Expected deviations from the incumbent per guided rollout.
+    guided_share
+        Probability that a rollout follows the incumbent rather than the free policy.
+    rollout_k
+        Best-ratio stops the rollout policy samples among.
+    """
+
+    candidates: int = 6
+    widen: float = 0.5
+    exploration: float = 0.4
+    temperature: float = 0.15
+    deviations: float = 3.0
+    guided_share: float = 0.5
+    rollout_k: int = 5
 
 
 class Node:
@@ -44,10 +80,10 @@ class Node:
 class TreeSearch:
     """UCT over plan construction with polished rollouts (see the module docstring)."""
 
-    def __init__(self, data: PlanData, rng: np.random.Generator, opts: dict[str, float]) -> None:
+    def __init__(self, data: PlanData, rng: np.random.Generator, options: TreeOptions) -> None:
         self.data = data
         self.rng = rng
-        self.opts = opts
+        self.options = options
         self.builder = Builder(data)
         self.near = neighbour_lists(data, NEIGHBOURS)
         self.state = RouteState(data, [[] for _ in range(data.n_trucks)])
@@ -94,7 +130,7 @@ class TreeSearch:
     def _expand_actions(self, node: Node) -> None:
         if node.actions is not None:
             return
-        acts = self.builder.candidates(int(self.opts["candidates"]))
+        acts = self.builder.candidates(self.options.candidates)
         nxt = self.builder.guided()
         if nxt != -2:
             acts = [nxt, *(a for a in acts if a != nxt)]
@@ -110,7 +146,7 @@ class TreeSearch:
 
     def _select(self, node: Node) -> Node:
         assert node.actions is not None
-        allowed = min(len(node.actions), 1 + int(self.opts["widen"] * math.sqrt(node.visits)))
+        allowed = min(len(node.actions), 1 + int(self.options.widen * math.sqrt(node.visits)))
         for action in node.actions[:allowed]:
             if action not in node.children:
                 node.children[action] = Node()
@@ -118,7 +154,7 @@ class TreeSearch:
                 self.builder.step(action)
                 return node.children[action]
         log_n = math.log(max(node.visits, 1))
-        c = self.opts["exploration"]
+        c = self.options.exploration
         best_action = max(
             node.actions[:allowed],
             key=lambda a: (
@@ -128,8 +164,10 @@ class TreeSearch:
         self.builder.step(best_action)
         return node.children[best_action]
 
-    def iterate(self, deadline: float) -> bool:
-        """One selection–expansion–rollout–polish–backup pass; True on a new best."""
+    def iterate(self, budget: TimeBudget | None = None) -> bool:
+        """One selection–expansion–rollout–polish–backup pass; True on a new best.
+
+        The polishing local search stops early when ``budget`` runs out."""
         self.builder.reset()
         node = self.root
         path = [node]
@@ -140,13 +178,14 @@ class TreeSearch:
             if node.visits == 0:
                 break
         n = max(self.data.n_parking, 1)
-        if self.rng.random() < self.opts["guided_share"]:
-            deviate = min(1.0, self.opts["deviations"] / n * float(self.rng.uniform(0.3, 2.0)))
+        opts = self.options
+        if self.rng.random() < opts.guided_share:
+            deviate = min(1.0, opts.deviations / n * float(self.rng.uniform(0.3, 2.0)))
         else:
             deviate = 1.0
-        temp = self.opts["temperature"] * float(self.rng.uniform(0.5, 1.5))
-        self.builder.rollout(self.rng, temp, deviate, int(self.opts["rollout_k"]))
-        score, viol, routes = self._polish([list(r) for r in self.builder.routes], deadline)
+        temp = opts.temperature * float(self.rng.uniform(0.5, 1.5))
+        self.builder.rollout(self.rng, temp, deviate, opts.rollout_k)
+        score, viol, routes = self._polish([list(r) for r in self.builder.routes], budget)
         improved = viol <= SEARCH_BALANCE_EPS_MIN and score > self.best_score + 1e-9
         if improved:
             self._new_best(score, routes)
@@ -154,7 +193,7 @@ class TreeSearch:
         return improved
 
     def _polish(
-        self, routes: list[list[int]], deadline: float
+        self, routes: list[list[int]], budget: TimeBudget | None
     ) -> tuple[float, float, list[list[int]]]:
         """Local search from the rollout, starting at the stops it re-linked."""
         self.polished += 1
@@ -162,9 +201,7 @@ class TreeSearch:
         for v, route in enumerate(routes):
             active |= changed_stops(self.best_routes[v], route)
         self.state.set_routes(routes)
-        self.priced += local_search(
-            self.state, self.near, self.rng, deadline=deadline, active=active
-        )
+        self.priced += local_search(self.state, self.near, self.rng, budget=budget, active=active)
         return self.state.score(), self.state.violation(), self.state.stops()
 
     def _backup(self, path: list[Node], value: float) -> None:

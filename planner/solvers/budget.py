@@ -64,14 +64,27 @@ class Budget:
         """Whether the budget has run out."""
         return self.clock() >= self.deadline
 
+    def first(self, fraction: float) -> Budget:
+        """The first ``fraction`` of this budget: same start, ``fraction * seconds`` long.
+
+        A solver that keeps a margin for its last step searches on ``first(0.97)`` and
+        finishes on the whole budget; both measure :meth:`elapsed` from the same start.
+        """
+        _check_fraction(fraction)
+        return Budget(fraction * self.seconds, self.clock, self.start)
+
     def share(self, fraction: float, *, at_least: float = 0.0) -> Budget:
         """A budget of ``fraction`` of what is left now (at least ``at_least`` seconds,
         never more than is left)."""
-        if not 0.0 <= fraction <= 1.0:
-            raise ValueError(f"fraction must lie in [0, 1], got {fraction}")
+        _check_fraction(fraction)
         left = self.left()
         return Budget(min(left, max(at_least, fraction * left)), self.clock)
 
     def sub(self, seconds: float) -> Budget:
         """A budget of ``seconds`` from now, capped at what is left."""
         return Budget(min(self.left(), max(0.0, seconds)), self.clock)
+
+
+def _check_fraction(fraction: float) -> None:
+    if not 0.0 <= fraction <= 1.0:  # also rejects NaN
+        raise ValueError(f"fraction must lie in [0, 1], got {fraction}")

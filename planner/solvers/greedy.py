@@ -13,8 +13,8 @@
 
 from __future__ import annotations
 
-import time
 from collections.abc import Mapping
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -22,10 +22,28 @@ import numpy as np
 from planner.evaluation.objective import is_balanced
 from planner.model.instance import Instance
 from planner.planning.plan_data import PlanData, build_solution, plan_data, plan_objective
+from planner.solvers.budget import Budget
+from planner.solvers.params import at_least, parse_params
 from planner.solvers.result import SolveResult, make_result
 
 #: How many sweep start angles are tried.
 SWEEP_STARTS = 12
+
+
+@dataclass(frozen=True)
+class GreedyParams:
+    """Parameters of :func:`solve_greedy`.
+
+    Attributes
+    ----------
+    sweep_starts
+        Sweep start angles tried (at most one per parking point); at least 1.
+    """
+
+    sweep_starts: int = SWEEP_STARTS
+
+    def __post_init__(self) -> None:
+        at_least("sweep_starts", self.sweep_starts, 1)
 
 
 def solve_greedy(
@@ -33,15 +51,19 @@ def solve_greedy(
     *,
     time_limit: float = 10.0,
     seed: int = 0,
-    params: Mapping[str, Any] | None = None,
+    params: Mapping[str, Any] | GreedyParams | None = None,
 ) -> SolveResult:
-    """Greedy plan; deterministic for a seed. ``params['sweep_starts']`` overrides 12."""
-    started = time.perf_counter()
+    """Greedy plan; deterministic for a seed (see :class:`GreedyParams`).
+
+    The first sweep start is always completed, so the time limit never leaves it without
+    a plan; later starts are tried while time is left.
+    """
+    opts = parse_params(GreedyParams, params, "greedy")
+    budget = Budget(time_limit)
     data = plan_data(instance)
-    starts = int((params or {}).get("sweep_starts", SWEEP_STARTS))
     best: tuple[tuple[bool, float], list[list[int]]] | None = None
-    for routes in _candidates(data, starts, seed):
-        if best is not None and time.perf_counter() - started > time_limit:
+    for routes in _candidates(data, opts.sweep_starts, seed):
+        if best is not None and budget.done():
             break
         repaired = repair_balance(data, routes)
         score, balanced = plan_objective(data, repaired)
@@ -52,7 +74,7 @@ def solve_greedy(
     (_, score), routes = best
     solution = build_solution(data, routes, method="greedy")
     return make_result(
-        instance, solution, method="greedy", seed=seed, started=started, claimed_score=score
+        instance, solution, method="greedy", seed=seed, started=budget, claimed_score=score
     )
 
 

@@ -22,7 +22,6 @@ Deterministic for a seed when ``params['max_iterations']`` (ILS rounds) stops it
 from __future__ import annotations
 
 import math
-import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -35,7 +34,9 @@ from planner.planning.plan_data import PlanData, build_solution, plan_data
 from planner.routing.schedules import final_schedules
 from planner.routing.search import local_search, neighbour_lists, perturb
 from planner.routing.state import RouteState
-from planner.solvers.greedy import solve_greedy
+from planner.solvers.budget import Budget
+from planner.solvers.greedy import GreedyParams, solve_greedy
+from planner.solvers.params import at_least, parse_params
 from planner.solvers.result import SolveResult, make_result
 
 #: Nearest parking points considered per stop by the local search.
@@ -44,6 +45,36 @@ NEIGHBOURS = 12
 TSP_SHARE = 0.5
 #: Initial acceptance threshold as a fraction of |best score| (shrinks to 0).
 ACCEPT_FRACTION = 0.002
+#: Share of the time limit the search may use; the rest is kept for the final schedules.
+SEARCH_SHARE = 0.97
+
+
+@dataclass(frozen=True)
+class HeuristicParams:
+    """Parameters of :func:`solve_heuristic`.
+
+    Attributes
+    ----------
+    max_iterations
+        ILS rounds; ``None`` runs until the time limit. Given, the run is deterministic
+        (the clock no longer decides anything) and the OR-Tools path case is skipped.
+    tsp
+        ``False``: use the ILS even on the one-truck path case instead of OR-Tools.
+    neighbours
+        Nearest parking points per stop in the granular local search.
+    schedules
+        ``False``: keep the default stop schedules instead of choosing each stop's for its
+        place in its route.
+    """
+
+    max_iterations: int | None = None
+    tsp: bool = True
+    neighbours: int = NEIGHBOURS
+    schedules: bool = True
+
+    def __post_init__(self) -> None:
+        at_least("max_iterations", self.max_iterations, 0)
+        at_least("neighbours", self.neighbours, 1)
 
 
 @dataclass
@@ -60,33 +91,30 @@ def iterated_local_search(
     routes: Sequence[Sequence[int]],
     rng: np.random.Generator,
     *,
-    deadline: float,
+    budget: Budget | None = None,
     max_iterations: int | None = None,
-    started: float | None = None,
     stats: IlsStats | None = None,
     neighbours: list[list[int]] | None = None,
     on_best: Callable[[float, list[list[int]]], None] | None = None,
-    descent_deadline: float | None = None,
     patience: int | None = None,
 ) -> tuple[float, bool, list[list[int]]]:
-    """Best ``(score, balanced, routes)`` found by ILS from ``routes`` before ``deadline``.
+    """Best ``(score, balanced, routes)`` found by ILS from ``routes`` within ``budget``.
 
-    The first descent may run on to ``descent_deadline`` (default ``deadline``); with
-    ``patience`` the search stops after that many rounds without a new best.
+    ``budget`` (None: no time limit) also times ``stats.history`` (its elapsed seconds),
+    so a solver passes the budget it started with. With ``patience`` the search stops
+    after that many rounds without a new best.
     """
     stats = stats if stats is not None else IlsStats()
-    started = time.perf_counter() if started is None else started
+    budget = budget if budget is not None else Budget(math.inf)
     near = neighbours if neighbours is not None else neighbour_lists(data, NEIGHBOURS)
     state = RouteState(data, routes)
-    first = deadline if descent_deadline is None else max(deadline, descent_deadline)
-    stats.priced += local_search(state, near, rng, deadline=first)
+    stats.priced += local_search(state, near, rng, budget=budget)
     cur_s, cur_v = state.score(), state.violation()
     cur = state.stops()
     best_s, best_v, best = cur_s, cur_v, [list(r) for r in cur]
-    stats.history.append((time.perf_counter() - started, best_s))
+    stats.history.append((budget.elapsed(), best_s))
     n = data.n_parking
-    budget_s = max(deadline - time.perf_counter(), 1e-9)
-    t0 = time.perf_counter()
+    rest = Budget.until(budget.deadline, budget.clock)  # what the rounds have left
     rounds = 0
     last_best = 0
     while n >= 2:
@@ -94,20 +122,19 @@ def iterated_local_search(
             break
         if patience is not None and rounds - last_best >= patience:
             break
-        now = time.perf_counter()
-        if now > deadline:
+        if budget.done():
             break
         rounds += 1
-        progress = rounds / max_iterations if max_iterations else (now - t0) / budget_s
+        progress = rounds / max_iterations if max_iterations else _progress(rest)
         strength = int(rng.integers(1, 2 + min(4, n // 8)))
         touched = perturb(state, near, rng, strength)
-        stats.priced += local_search(state, near, rng, deadline=deadline, active=touched)
+        stats.priced += local_search(state, near, rng, budget=budget, active=touched)
         s, v = state.score(), state.violation()
         balanced = v <= SEARCH_BALANCE_EPS_MIN
         if balanced and (best_v > SEARCH_BALANCE_EPS_MIN or s > best_s + 1e-9):
             best_s, best_v, best = s, v, state.stops()
             last_best = rounds
-            stats.history.append((time.perf_counter() - started, best_s))
+            stats.history.append((budget.elapsed(), best_s))
             if on_best is not None:
                 on_best(best_s, best)
         threshold = ACCEPT_FRACTION * abs(best_s) * max(0.0, 1.0 - progress)
@@ -117,6 +144,11 @@ def iterated_local_search(
             _restore(state, cur)
     stats.rounds += rounds
     return best_s, best_v <= SEARCH_BALANCE_EPS_MIN, best
+
+
+def _progress(budget: Budget) -> float:
+    """Share of ``budget`` used so far (0 for an unlimited one)."""
+    return budget.elapsed() / max(budget.seconds, 1e-9)
 
 
 def _restore(state: RouteState, routes: list[list[int]]) -> None:
@@ -134,52 +166,40 @@ def solve_heuristic(
     *,
     time_limit: float = 10.0,
     seed: int = 0,
-    params: Mapping[str, Any] | None = None,
+    params: Mapping[str, Any] | HeuristicParams | None = None,
 ) -> SolveResult:
-    """Greedy start, then iterated local search (see the module docstring).
-
-    ``params``: ``max_iterations`` (ILS rounds; makes the run deterministic),
-    ``neighbours`` (granularity, default 12), ``tsp`` (False: use the ILS even on the
-    one-truck path case instead of OR-Tools), ``schedules`` (False: keep the default
-    stop schedules instead of choosing them for each stop's place in its route).
-    """
-    started = time.perf_counter()
-    params = dict(params or {})
+    """Greedy start, then iterated local search (see the module docstring and
+    :class:`HeuristicParams`)."""
+    opts = parse_params(HeuristicParams, params, "heuristic")
+    budget = Budget(time_limit)
+    search = budget.first(SEARCH_SHARE)
     data = plan_data(instance)
-    deadline = started + 0.97 * time_limit
-    max_iter = params.get("max_iterations")
-    use_tsp = bool(params.get("tsp", True))
-    if use_tsp and is_path_problem(instance) and data.n_parking > 3 and max_iter is None:
-        return _solve_path(instance, data, started, deadline, seed)
-    greedy = solve_greedy(instance, time_limit=max(0.05, 0.1 * time_limit), seed=seed)
+    max_iter = opts.max_iterations
+    if opts.tsp and is_path_problem(instance) and data.n_parking > 3 and max_iter is None:
+        return _solve_path(instance, data, budget, search, seed)
+    greedy = solve_greedy(
+        instance, time_limit=max(0.05, 0.1 * time_limit), seed=seed, params=GreedyParams()
+    )
     routes = routes_of(data, greedy.solution)
     rng = np.random.default_rng(seed)
     stats = IlsStats()
-    near = neighbour_lists(data, int(params.get("neighbours", NEIGHBOURS)))
+    near = neighbour_lists(data, opts.neighbours)
     score, balanced, best = iterated_local_search(
-        data,
-        routes,
-        rng,
-        deadline=deadline,
-        max_iterations=None if max_iter is None else int(max_iter),
-        started=started,
-        stats=stats,
-        neighbours=near,
+        data, routes, rng, budget=search, max_iterations=max_iter, stats=stats, neighbours=near
     )
     if not balanced and greedy.evaluation.feasible:
         best, score = routes, greedy.evaluation.score
     default_score = score
     score, schedules = final_schedules(
-        data, best, score, params, started=started, time_limit=time_limit,
-        deterministic=max_iter is not None,
-    )  # fmt: skip
+        data, best, score, polish=opts.schedules, budget=budget, deterministic=max_iter is not None
+    )
     solution = build_solution(data, best, method="heuristic", schedules=schedules)
     return make_result(
         instance,
         solution,
         method="heuristic",
         seed=seed,
-        started=started,
+        started=budget,
         claimed_score=score,
         iterations=stats.rounds,
         history=tuple(stats.history),
@@ -200,7 +220,7 @@ def routes_of(data: PlanData, solution: Any) -> list[list[int]]:
 
 
 def _solve_path(
-    instance: Instance, data: PlanData, started: float, deadline: float, seed: int
+    instance: Instance, data: PlanData, budget: Budget, search: Budget, seed: int
 ) -> SolveResult:
     """One truck, length-only score: OR-Tools GLS for half the time, then our ILS from it."""
     from planner.routing.tsp import solve_tsp_path
@@ -210,7 +230,7 @@ def _solve_path(
     at_start = [p for p in range(data.n_parking) if data.from_start[0, p] <= 1e-12]
     rest = [p for p in range(data.n_parking) if p not in at_start[:1]]
     idx = np.array(rest, dtype=int)
-    half = TSP_SHARE * (deadline - time.perf_counter())
+    half = TSP_SHARE * search.left()
     sub = solve_tsp_path(
         data.travel[np.ix_(idx, idx)],
         data.from_start[0, idx],
@@ -220,9 +240,9 @@ def _solve_path(
     )
     order = at_start[:1] + [rest[i] for i in sub]
     gls_score = RouteState(data, [order]).score()
-    stats = IlsStats(history=[(time.perf_counter() - started, gls_score)])
+    stats = IlsStats(history=[(search.elapsed(), gls_score)])
     score, _, best = iterated_local_search(
-        data, [order], np.random.default_rng(seed), deadline=deadline, started=started, stats=stats
+        data, [order], np.random.default_rng(seed), budget=search, stats=stats
     )
     if score < gls_score:
         score, best = gls_score, [order]
@@ -232,7 +252,7 @@ def _solve_path(
         solution,
         method="heuristic",
         seed=seed,
-        started=started,
+        started=budget,
         claimed_score=score,
         iterations=stats.rounds,
         history=tuple(stats.history),

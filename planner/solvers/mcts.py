@@ -21,15 +21,15 @@ the heuristic). The result is never worse than the warm start, and a MIP warm st
 returned as the MIP scheduled it when nothing beats it.
 
 Deterministic for a seed when ``params['max_iterations']`` (tree iterations) is given:
-the ILS phases then run at most ``params['warm_iterations']`` rounds each.
+the ILS phases then run at most ``params['warm_iterations']`` rounds each
+(:class:`MctsParams`).
 """
 
 from __future__ import annotations
 
 import math
-import time
 from collections.abc import Mapping
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -39,24 +39,55 @@ from planner.model.tolerances import SEARCH_BALANCE_EPS_MIN
 from planner.planning.plan_data import PlanData, build_solution, plan_data
 from planner.routing.schedules import final_schedules
 from planner.routing.state import RouteState
-from planner.routing.tree import TreeSearch
-from planner.solvers.greedy import solve_greedy
-from planner.solvers.heuristic import IlsStats, iterated_local_search, routes_of
+from planner.routing.tree import TreeOptions, TreeSearch
+from planner.solvers.budget import Budget
+from planner.solvers.greedy import GreedyParams, solve_greedy
+from planner.solvers.heuristic import SEARCH_SHARE, IlsStats, iterated_local_search, routes_of
+from planner.solvers.params import at_least, between, parse_params
 from planner.solvers.result import SolveResult, make_result
 
-DEFAULTS: dict[str, float] = {
-    "patience": 150,
-    "candidates": 6,
-    "widen": 0.5,
-    "exploration": 0.4,
-    "temperature": 0.15,
-    "deviations": 3.0,
-    "guided_share": 0.5,
-    "rollout_k": 5,
-    "warm_iterations": 50,
-    "mip_max_parking": 8,
-    "mip_share": 0.2,
-}
+Routes = list[list[int]]
+
+
+@dataclass(frozen=True)
+class MctsParams(TreeOptions):
+    """Parameters of :func:`solve_mcts`: the tree's knobs (:class:`TreeOptions`) and these.
+
+    Attributes
+    ----------
+    max_iterations
+        Tree iterations; ``None`` runs until the time limit. Given, the run is
+        deterministic and skips the MIP warm start.
+    warm_iterations
+        ILS rounds per intensification phase when ``max_iterations`` is given.
+    patience
+        ILS rounds without a new best before the search turns to the tree.
+    mip_max_parking
+        Largest instance (parking points) on which the MIP is tried as a warm start.
+    mip_share
+        Share of the time limit the MIP warm start gets (at least 0.5 s).
+    schedules
+        ``False``: keep the default stop schedules (see :class:`~.heuristic.HeuristicParams`).
+    """
+
+    max_iterations: int | None = None
+    warm_iterations: int = 50
+    patience: int = 150
+    mip_max_parking: int = 8
+    mip_share: float = 0.2
+    schedules: bool = True
+
+    def __post_init__(self) -> None:
+        at_least("candidates", self.candidates, 1)
+        at_least("rollout_k", self.rollout_k, 1)
+        for key in ("widen", "exploration", "temperature", "deviations"):
+            at_least(key, getattr(self, key), 0)
+        between("guided_share", self.guided_share, 0, 1)
+        at_least("max_iterations", self.max_iterations, 0)
+        at_least("warm_iterations", self.warm_iterations, 0)
+        at_least("patience", self.patience, 0)
+        at_least("mip_max_parking", self.mip_max_parking, 0)
+        between("mip_share", self.mip_share, 0, 1)
 
 
 def solve_mcts(
@@ -64,73 +95,28 @@ def solve_mcts(
     *,
     time_limit: float = 10.0,
     seed: int = 0,
-    params: Mapping[str, Any] | None = None,
+    params: Mapping[str, Any] | MctsParams | None = None,
 ) -> SolveResult:
-    """Intensify / explore until the time limit (see the module docstring).
-
-    ``params``: ``max_iterations`` (tree iterations; deterministic), ``warm_iterations``
-    (ILS rounds per phase in that mode), ``patience`` (ILS rounds without a new best
-    before exploring) and the tree's knobs in :data:`DEFAULTS`.
-    """
-    started = time.perf_counter()
-    params = dict(params or {})
-    opts = {k: float(params.get(k, v)) for k, v in DEFAULTS.items()}
+    """Intensify / explore until the time limit (see the module docstring and
+    :class:`MctsParams`)."""
+    opts = parse_params(MctsParams, params, "mcts")
+    budget = Budget(time_limit)
     data = plan_data(instance)
-    deadline = started + 0.97 * time_limit
-    max_iter = params.get("max_iterations")
-    rounds = None if max_iter is None else int(opts["warm_iterations"])
     rng = np.random.default_rng(seed)
-    history: list[tuple[float, float]] = []
-    stats = IlsStats()
     info: dict[str, Any] = {}
-    start_s, start_routes, mip = _start(instance, data, seed, opts, max_iter, time_limit, info)
-    search = TreeSearch(data, rng, opts)
-
-    def intensify(routes: list[list[int]], first: bool) -> tuple[float, list[list[int]]] | None:
-        before = len(stats.history)
-        score, ok, best = iterated_local_search(
-            data,
-            routes,
-            rng,
-            deadline=deadline,
-            max_iterations=rounds,
-            started=started,
-            stats=stats,
-            neighbours=search.near,
-            patience=int(opts["patience"]),
-        )
-        top = max((h[1] for h in history), default=-math.inf)
-        history.extend(h for h in stats.history[before:] if h[1] > top + 1e-9)
-        return (score, best) if ok or first else None
-
-    warm = intensify(start_routes, True)
-    assert warm is not None
-    warm_s, warm_routes = warm
-    if warm_s < start_s or RouteState(data, warm_routes).violation() > SEARCH_BALANCE_EPS_MIN:
-        warm_s, warm_routes = start_s, start_routes
+    start_s, start_routes, mip = _start(instance, data, seed, opts, time_limit, info)
+    run = _Search(data, opts, rng, budget.first(SEARCH_SHARE))
+    warm_s, warm_routes = run.warm_start(start_s, start_routes)
     info["warm_score"] = warm_s
-    search.seed(warm_routes, warm_s)
-    iterations = 0
-    phases = 1
-    while data.n_parking > 1 and time.perf_counter() < deadline:
-        if max_iter is not None and iterations >= int(max_iter):
-            break
-        iterations += 1
-        if not search.iterate(deadline):
-            continue
-        history.append((time.perf_counter() - started, search.best_score))
-        phases += 1
-        better = intensify(search.best_routes, False)
-        if better is not None and better[0] > search.best_score + 1e-9:
-            search.adopt(better[0], better[1])
-    score, routes = search.best_score, search.best_routes
+    run.explore()
+    score, routes = run.tree.best_score, run.tree.best_routes
     if score < warm_s:
         score, routes = warm_s, warm_routes
     info["default_schedule_score"] = score
+    deterministic = opts.max_iterations is not None
     score, schedules = final_schedules(
-        data, routes, score, params, started=started, time_limit=time_limit,
-        deterministic=max_iter is not None,
-    )  # fmt: skip
+        data, routes, score, polish=opts.schedules, budget=budget, deterministic=deterministic
+    )
     info["polished_stops"] = len(schedules)
     solution = build_solution(data, routes, method="mcts", schedules=schedules)
     if mip is not None and mip.evaluation.score > score + 1e-9:
@@ -138,47 +124,118 @@ def solve_mcts(
         solution = replace(mip.solution, method="mcts")
         score = mip.evaluation.score
         info["returned"] = "mip warm start"
-        history.append((time.perf_counter() - started, score))
-    info.update(
-        polished=search.polished,
-        tree_nodes=search.nodes,
-        ils_rounds=stats.rounds,
-        ils_phases=phases,
-        moves_priced=search.priced + stats.priced,
-    )
+        run.history.append((budget.elapsed(), score))
+    info.update(run.counters())
     return make_result(
         instance,
         solution,
         method="mcts",
         seed=seed,
-        started=started,
+        started=budget,
         claimed_score=score,
-        iterations=iterations,
-        history=tuple(history),
+        iterations=run.iterations,
+        history=tuple(run.history),
         info=info,
     )
+
+
+class _Search:
+    """The two phases' shared state: the tree, the ILS statistics, the best-so-far curve.
+
+    ``budget`` is the search's share of the solve's budget (same start), so its elapsed
+    seconds time the history.
+    """
+
+    def __init__(
+        self, data: PlanData, opts: MctsParams, rng: np.random.Generator, budget: Budget
+    ) -> None:
+        self.data, self.opts, self.rng, self.budget = data, opts, rng, budget
+        self.rounds = None if opts.max_iterations is None else opts.warm_iterations
+        self.stats = IlsStats()
+        self.history: list[tuple[float, float]] = []
+        self.tree = TreeSearch(data, rng, opts)
+        self.iterations = 0
+        self.phases = 1
+
+    def intensify(self, routes: Routes, first: bool) -> tuple[float, Routes] | None:
+        """ILS from ``routes`` until it stagnates; None when its best is unbalanced
+        (except on the ``first`` call, whose result is compared with its start)."""
+        before = len(self.stats.history)
+        score, ok, best = iterated_local_search(
+            self.data,
+            routes,
+            self.rng,
+            budget=self.budget,
+            max_iterations=self.rounds,
+            stats=self.stats,
+            neighbours=self.tree.near,
+            patience=self.opts.patience,
+        )
+        top = max((h[1] for h in self.history), default=-math.inf)
+        self.history.extend(h for h in self.stats.history[before:] if h[1] > top + 1e-9)
+        return (score, best) if ok or first else None
+
+    def warm_start(self, start_s: float, start_routes: Routes) -> tuple[float, Routes]:
+        """The first intensification from the incumbent (kept if that does not improve
+        it in balance); the result seeds the tree."""
+        warm = self.intensify(start_routes, True)
+        assert warm is not None
+        warm_s, warm_routes = warm
+        violation = RouteState(self.data, warm_routes).violation()
+        if warm_s < start_s or violation > SEARCH_BALANCE_EPS_MIN:
+            warm_s, warm_routes = start_s, start_routes
+        self.tree.seed(warm_routes, warm_s)
+        return warm_s, warm_routes
+
+    def explore(self) -> None:
+        """Tree iterations until the budget or ``max_iterations``; a new best from a
+        rollout sends the search back to intensification from it."""
+        cap = self.opts.max_iterations
+        tree = self.tree
+        while self.data.n_parking > 1 and not self.budget.done():
+            if cap is not None and self.iterations >= cap:
+                break
+            self.iterations += 1
+            if not tree.iterate(self.budget):
+                continue
+            self.history.append((self.budget.elapsed(), tree.best_score))
+            self.phases += 1
+            better = self.intensify(tree.best_routes, False)
+            if better is not None and better[0] > tree.best_score + 1e-9:
+                tree.adopt(better[0], better[1])
+
+    def counters(self) -> dict[str, int]:
+        """The search's counts for ``info``."""
+        return {
+            "polished": self.tree.polished,
+            "tree_nodes": self.tree.nodes,
+            "ils_rounds": self.stats.rounds,
+            "ils_phases": self.phases,
+            "moves_priced": self.tree.priced + self.stats.priced,
+        }
 
 
 def _start(
     instance: Instance,
     data: PlanData,
     seed: int,
-    opts: dict[str, float],
-    max_iter: Any,
-    budget: float,
+    opts: MctsParams,
+    time_limit: float,
     info: dict[str, Any],
-) -> tuple[float, list[list[int]], SolveResult | None]:
+) -> tuple[float, Routes, SolveResult | None]:
     """The first incumbent: the heuristic's greedy start, or the MIP's plan if better.
 
     Also returns the MIP's result when it ran (its own stop schedules may score more than
     the default schedules the search prices routes with), to be compared at the end.
     """
-    greedy = solve_greedy(instance, time_limit=max(0.05, 0.1 * budget), seed=seed)
+    greedy = solve_greedy(
+        instance, time_limit=max(0.05, 0.1 * time_limit), seed=seed, params=GreedyParams()
+    )
     routes = routes_of(data, greedy.solution)
     score = RouteState(data, routes).score()
     info["greedy_score"] = greedy.evaluation.score
     info["warm"] = "heuristic"
-    mip = _try_mip(instance, data, opts, max_iter, budget)
+    mip = _try_mip(instance, data, opts, time_limit)
     if mip is None:
         return score, routes, None
     info["mip_score"] = mip[2].evaluation.score
@@ -189,16 +246,17 @@ def _start(
 
 
 def _try_mip(
-    instance: Instance, data: PlanData, opts: dict[str, float], max_iter: Any, budget: float
-) -> tuple[float, list[list[int]], SolveResult] | None:
+    instance: Instance, data: PlanData, opts: MctsParams, time_limit: float
+) -> tuple[float, Routes, SolveResult] | None:
     """The MIP's plan on small instances, when ``planner.solvers.mip.solver`` exists (else None)."""
-    if max_iter is not None or data.n_parking > opts["mip_max_parking"]:
+    if opts.max_iterations is not None or data.n_parking > opts.mip_max_parking:
         return None
     try:
-        from planner.solvers.mip.solver import solve_mip
+        from planner.solvers.mip.solver import MipParams, solve_mip
     except ImportError:
         return None
-    result = solve_mip(instance, time_limit=max(0.5, opts["mip_share"] * budget), seed=0, params={})
+    limit = max(0.5, opts.mip_share * time_limit)
+    result = solve_mip(instance, time_limit=limit, seed=0, params=MipParams())
     if not result.evaluation.feasible:
         return None
     routes = routes_of(data, result.solution)

@@ -12,6 +12,7 @@ from typing import Any
 from planner.evaluation.evaluator import Evaluation, evaluate
 from planner.model.instance import Instance
 from planner.model.solution import Solution
+from planner.solvers.budget import Budget
 
 
 class Status(StrEnum):
@@ -83,7 +84,7 @@ def make_result(
     *,
     method: str,
     seed: int,
-    started: float,
+    started: float | Budget,
     claimed_score: float | None = None,
     proven_optimal: bool = False,
     proven_infeasible: bool = False,
@@ -92,8 +93,13 @@ def make_result(
     history: tuple[tuple[float, float], ...] = (),
     info: Mapping[str, Any] | None = None,
 ) -> SolveResult:
-    """Evaluate ``solution`` and wrap it; ``started`` is a ``time.perf_counter()`` value."""
+    """Evaluate ``solution`` and wrap it.
+
+    ``started`` is the solve's :class:`~planner.solvers.budget.Budget` (its elapsed time
+    is the runtime) or a ``time.perf_counter()`` value taken when the solve began.
+    """
     evaluation = evaluate(instance, solution)
+    runtime = started.elapsed() if isinstance(started, Budget) else time.perf_counter() - started
     if proven_infeasible:
         status = Status.INFEASIBLE
     elif not evaluation.feasible:
@@ -106,7 +112,7 @@ def make_result(
         solution=solution,
         evaluation=evaluation,
         status=status,
-        runtime_s=time.perf_counter() - started,
+        runtime_s=runtime,
         claimed_score=evaluation.score if claimed_score is None else claimed_score,
         bound=bound,
         iterations=iterations,

@@ -13,8 +13,8 @@ floating point so the returned plan is the true optimum (``docs/mip.md``).
 from __future__ import annotations
 
 import math
-import time
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -23,10 +23,12 @@ from ortools.sat.python import cp_model
 from planner.model.instance import Instance
 from planner.planning.plan_data import PlanData, build_solution, plan_data
 from planner.planning.scheduling import Queues, schedule_times
-from planner.solvers.greedy import solve_greedy
+from planner.solvers.budget import Budget
+from planner.solvers.greedy import GreedyParams, solve_greedy
 from planner.solvers.mip.bound import relaxation_bound
 from planner.solvers.mip.candidates import Candidates, Plan, build_candidates, plan_score
 from planner.solvers.mip.model import MipModel
+from planner.solvers.params import above, at_least, parse_params
 from planner.solvers.result import SolveResult, make_result
 
 #: Default CP-SAT workers: the project's machines have two cores.
@@ -35,6 +37,43 @@ WORKERS = 2
 POLISH_CAP = 200
 #: Deterministic-time cap of presolve probing.
 PROBING_DTIME = 0.05
+#: Seconds below which no further CP-SAT solve is started.
+MIN_SOLVE_S = 0.05
+
+
+@dataclass(frozen=True)
+class MipParams:
+    """Parameters of :func:`solve_mip`.
+
+    Attributes
+    ----------
+    workers
+        CP-SAT's ``num_workers``.
+    scale
+        Time ticks per minute of the integer model; ``None`` chooses it from the data.
+    hint
+        Hint CP-SAT with the best plan so far (the greedy plan at first).
+    polish_cap
+        Most near-optimal plans re-timed in floating point after an optimal solve.
+    log
+        Print CP-SAT's search log.
+    same_duration
+        Candidate mode; ``None`` chooses it (Pareto schedules first, then one per
+        duration under a binding balance). ``False`` alone is inexact under a binding
+        balance and for tests only.
+    """
+
+    workers: int = WORKERS
+    scale: float | None = None
+    hint: bool = True
+    polish_cap: int = POLISH_CAP
+    log: bool = False
+    same_duration: bool | None = None
+
+    def __post_init__(self) -> None:
+        at_least("workers", self.workers, 1)
+        above("scale", self.scale, 0)
+        at_least("polish_cap", self.polish_cap, 0)
 
 
 def solve_mip(
@@ -42,7 +81,7 @@ def solve_mip(
     *,
     time_limit: float = 60.0,
     seed: int = 0,
-    params: Mapping[str, Any] | None = None,
+    params: Mapping[str, Any] | MipParams | None = None,
 ) -> SolveResult:
     """Solve ``instance`` exactly (or anytime, within ``time_limit`` seconds).
 
@@ -55,10 +94,7 @@ def solve_mip(
     seed
         CP-SAT's ``random_seed``.
     params
-        ``workers`` (default 2), ``scale`` (ticks per minute, default automatic),
-        ``hint`` (default True), ``polish_cap`` (default 200), ``log`` (False),
-        ``same_duration`` (candidate mode, default automatic; False is inexact
-        under a binding balance and for tests only).
+        A mapping of :class:`MipParams` fields, or a :class:`MipParams`.
 
     Returns
     -------
@@ -66,67 +102,33 @@ def solve_mip(
         Status OPTIMAL when proven, FEASIBLE with ``bound`` otherwise, INFEASIBLE when
         the time balance cannot be met by any plan.
     """
-    started = time.perf_counter()
-    opts = dict(params or {})
+    opts = parse_params(MipParams, params, "mip")
+    budget = Budget(time_limit)
     data = plan_data(instance)
-    greedy = solve_greedy(instance, time_limit=max(0.05, 0.05 * time_limit), seed=seed)
-    balanced = instance.balance_tolerance is not None and data.n_trucks >= 2
-    forced = opts.get("same_duration")
-    # Phase "pareto": Pareto schedules; under a time balance with padding as relaxation.
-    # Phase "full": one schedule per distinct duration, needed only when phase 1's optimum
-    # leans on padding (a longer stop) to meet the balance.
-    phases = [forced] if forced is not None else ([False, True] if balanced else [False])
-
-    def left() -> float:
-        return time_limit - (time.perf_counter() - started)
-
-    run = _Run(data, seed, opts, left)
+    greedy = solve_greedy(
+        instance, time_limit=max(0.05, 0.05 * time_limit), seed=seed, params=GreedyParams()
+    )
+    run = _Run(data, seed, opts, budget)
     info: dict[str, Any] = {}
-    cands = build_candidates(data, same_duration=phases[0])
-    relax = relaxation_bound(data, cands)
-    run.offer_greedy(cands, greedy)
-    for i, same in enumerate(phases):
-        if i:
-            cands = build_candidates(data, same_duration=same)
-        padding = balanced and not same and forced is None
-        model = MipModel(data, cands, scale=opts.get("scale"), padding=padding)
-        info.update(scale=model.scale, obj_scale=model.k, eps=model.eps)
-        info.update(exact_candidates=cands.exact, phase=i + 1, padding=padding)
-        info["candidates"] = sum(len(c) for c in cands.by_stop.values())
-        exact = cands.exact and (same or not balanced or padding)
-        t_phase = time.perf_counter()
-        done = run.phase(model, cands, exact, info)
-        info.setdefault("phase_s", []).append(round(time.perf_counter() - t_phase, 3))
-        if done or left() <= 0.05:
-            break
+    relax = run.solve_phases(greedy, info)
     bound = relax if run.cp_bound is None else min(relax, run.cp_bound)
     if run.proven and run.best is not None:
         bound = run.best[0]
     info["cp_bound"] = run.cp_bound
     info["relaxation_bound"] = relax
+    common: dict[str, Any] = {"method": "mip", "seed": seed, "started": budget, "info": info}
     if run.best is None:
         return make_result(
             instance,
             greedy.solution,
-            method="mip",
-            seed=seed,
-            started=started,
             proven_infeasible=run.infeasible,
             bound=None if run.infeasible else bound,
-            info=info,
+            **common,
         )
     score, routes, queues = run.best
     solution = build_solution(data, routes, method="mip", schedules=queues)
     return make_result(
-        instance,
-        solution,
-        method="mip",
-        seed=seed,
-        started=started,
-        claimed_score=score,
-        proven_optimal=run.proven,
-        bound=bound,
-        info=info,
+        instance, solution, claimed_score=score, proven_optimal=run.proven, bound=bound, **common
     )
 
 
@@ -136,14 +138,41 @@ Best = tuple[float, tuple[tuple[int, ...], ...], dict[tuple[int, int], Queues]]
 class _Run:
     """State across phases: the best float-feasible plan, bounds, proofs."""
 
-    def __init__(
-        self, data: PlanData, seed: int, opts: dict[str, Any], left: Callable[[], float]
-    ) -> None:
-        self.data, self.seed, self.opts, self.left = data, seed, opts, left
+    def __init__(self, data: PlanData, seed: int, opts: MipParams, budget: Budget) -> None:
+        self.data, self.seed, self.opts, self.budget = data, seed, opts, budget
         self.best: Best | None = None
         self.cp_bound: float | None = None
         self.proven = self.infeasible = False
         self.upper: tuple[float, float] | None = None  # (scaled objective cap, its scale)
+
+    def solve_phases(self, greedy: SolveResult, info: dict[str, Any]) -> float:
+        """Run the phases until one is final; returns the relaxation bound.
+
+        Phase "pareto": Pareto schedules; under a time balance with padding as relaxation.
+        Phase "full": one schedule per distinct duration, needed only when phase 1's
+        optimum leans on padding (a longer stop) to meet the balance.
+        """
+        data, forced = self.data, self.opts.same_duration
+        balanced = data.instance.balance_tolerance is not None and data.n_trucks >= 2
+        phases = [forced] if forced is not None else ([False, True] if balanced else [False])
+        cands = build_candidates(data, same_duration=phases[0])
+        relax = relaxation_bound(data, cands)
+        self.offer_greedy(cands, greedy)
+        for i, same in enumerate(phases):
+            if i:
+                cands = build_candidates(data, same_duration=same)
+            padding = balanced and not same and forced is None
+            model = MipModel(data, cands, scale=self.opts.scale, padding=padding)
+            info.update(scale=model.scale, obj_scale=model.k, eps=model.eps)
+            info.update(exact_candidates=cands.exact, phase=i + 1, padding=padding)
+            info["candidates"] = sum(len(c) for c in cands.by_stop.values())
+            exact = cands.exact and (same or not balanced or padding)
+            t_phase = self.budget.elapsed()
+            done = self.phase(model, cands, exact, info)
+            info.setdefault("phase_s", []).append(round(self.budget.elapsed() - t_phase, 3))
+            if done or self.budget.left() <= MIN_SOLVE_S:
+                break
+        return relax
 
     def offer(self, cands: Candidates, plan: Plan) -> None:
         score, ok = plan_score(self.data, cands, plan)
@@ -178,17 +207,16 @@ class _Run:
     def phase(self, model: MipModel, cands: Candidates, exact: bool, info: dict[str, Any]) -> bool:
         """Solve one model; True when the result is final (proven, infeasible or out of time)."""
         hint = self.hint_plan(cands)
-        if self.opts.get("hint", True) and hint is not None:
+        if self.opts.hint and hint is not None:
             model.hint(hint)
         if self.upper is not None and self.upper[1] == model.k * model.scale:
             # phase 1's bound, widened by the rounding error of both models
             width = math.ceil(2 * model.eps * model.k * model.scale) + 1
             model.model.add(model.objective <= math.ceil(self.upper[0]) + width)
         for _round in range(5):
-            if self.left() <= 0.05:
+            if self.budget.left() <= MIN_SOLVE_S:
                 return True
-            workers = int(self.opts.get("workers", WORKERS))
-            solver = _solver(self.left(), self.seed, workers, bool(self.opts.get("log")))
+            solver = _solver(self.budget.left(), self.seed, self.opts.workers, self.opts.log)
             status = solver.solve(model.model)
             info["cp_status"] = solver.status_name(status)
             if status == cp_model.INFEASIBLE:
@@ -203,9 +231,8 @@ class _Run:
                 b = model.score_of(solver.best_objective_bound) + model.eps
                 self.cp_bound = b if self.cp_bound is None else min(self.cp_bound, b)
             found = [model.extract(solver)]
-            if status == cp_model.OPTIMAL and self.left() > 0.05:
-                cap = int(self.opts.get("polish_cap", POLISH_CAP))
-                found += model.enumerate_window(j_star, self.left(), cap)
+            if status == cp_model.OPTIMAL and self.budget.left() > MIN_SOLVE_S:
+                found += model.enumerate_window(j_star, self.budget.left(), self.opts.polish_cap)
             for plan in found:
                 self.offer(cands, plan)
             if status != cp_model.OPTIMAL:
@@ -267,13 +294,13 @@ def score_upper_bound(instance: Instance, time_limit: float = 10.0, seed: int = 
     time_limit
         Seconds for the MIP; ``0`` gives the relaxation bound alone.
     """
-    started = time.perf_counter()
+    budget = Budget(time_limit)
     data = plan_data(instance)
     cands = build_candidates(data)
     bound = relaxation_bound(data, cands)
-    left = time_limit - (time.perf_counter() - started)
+    left = budget.left()
     if left > 0.1:
-        result = solve_mip(instance, time_limit=left, seed=seed, params={})
+        result = solve_mip(instance, time_limit=left, seed=seed, params=MipParams())
         if result.bound is not None:
             bound = min(bound, result.bound)
     return bound

@@ -181,3 +181,40 @@ def test_import_tsplib_then_solve(tmp_path: Path):
     solved = run("solve", out, "-m", "greedy", "--json")
     assert solved.returncode == 0, solved.stderr
     assert json.loads(solved.stdout)["makespan_min"] > 400  # eil51's optimum is 426
+
+
+def test_solve_param_reaches_the_solver():
+    res = run(
+        "solve", ROOT / "instances/paper-s.json", "-m", "heuristic", "--param", "max_iterations=5"
+    )
+    assert res.returncode == 0, res.stderr
+    rows = [line for line in res.stdout.splitlines() if "iterations" in line]
+    assert len(rows) == 1 and rows[0].split()[-2] == "5", rows  # "│ iterations │ 5 │"
+
+
+def test_solve_unknown_param_exits_2_with_one_line_naming_it():
+    res = run("solve", ROOT / "instances/tiny.json", "-m", "heuristic", "--param", "bogus=1")
+    assert res.returncode == 2
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and "params.bogus" in lines[0], res.stderr
+    assert "Traceback" not in res.stderr
+
+
+def test_solve_param_of_the_wrong_type_exits_2():
+    res = run("solve", ROOT / "instances/tiny.json", "-m", "greedy", "--param", "sweep_starts=x")
+    assert res.returncode == 2
+    assert "params.sweep_starts" in res.stderr and "Traceback" not in res.stderr
+
+
+def test_solve_param_without_equals_exits_2():
+    res = run("solve", ROOT / "instances/tiny.json", "-m", "heuristic", "--param", "nonsense")
+    assert res.returncode == 2
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and "nonsense" in lines[0], res.stderr
+
+
+def test_solve_help_lists_each_methods_params():
+    res = run("solve", "--help")
+    assert res.returncode == 0, res.stderr
+    assert "--param" in res.stdout
+    assert "sweep_starts=12" in res.stdout and "max_iterations=null" in res.stdout

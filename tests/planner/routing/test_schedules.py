@@ -16,6 +16,7 @@ from planner.planning.plan_data import build_solution, plan_data, plan_objective
 from planner.routing.schedules import polish_schedules
 from planner.routing.search import local_search, neighbour_lists
 from planner.routing.state import RouteState
+from planner.solvers.budget import Budget
 from tests.helpers import close, random_routes, routing_instance
 
 PAPER_M = Path(__file__).parents[3] / "instances" / "paper-m.json"
@@ -56,6 +57,6 @@ def test_polishing_past_the_deadline_keeps_the_defaults() -> None:
     inst = load_instance(PAPER_M)
     data = plan_data(inst)
     routes = random_routes(random.Random(3), data.n_parking, data.n_trucks)
-    score, chosen = polish_schedules(data, routes, deadline=0.0)
+    score, chosen = polish_schedules(data, routes, budget=Budget(0.0))
     assert chosen == {}
     assert close(score, plan_objective(data, routes)[0])

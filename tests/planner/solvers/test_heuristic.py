@@ -36,7 +36,7 @@ def test_local_search_keeps_a_feasible_start_feasible(seed: int) -> None:
     assert state.violation() <= SEARCH_BALANCE_EPS_MIN
     assert state.score() >= greedy.evaluation.score - 1e-9
     score, balanced, best = iterated_local_search(
-        data, state.stops(), rng, deadline=float("inf"), max_iterations=30, neighbours=near
+        data, state.stops(), rng, max_iterations=30, neighbours=near
     )
     assert balanced
     assert RouteState(data, best).violation() <= SEARCH_BALANCE_EPS_MIN
