@@ -17,10 +17,12 @@ This module imports the instance types only for type checking, because
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable
 from numbers import Integral
 from typing import TYPE_CHECKING
 
+import numpy as np
+import shapely
 from shapely import LinearRing, Polygon
 
 from planner.model.errors import InputError
@@ -149,20 +151,30 @@ def _check_obstacle_polygons(instance: Instance) -> None:
 
 
 def _check_outside_obstacles(instance: Instance) -> None:
-    """No parking point or customer strictly inside an obstacle (its boundary is allowed)."""
+    """No parking point or customer strictly inside an obstacle (its boundary is allowed).
+
+    One vectorised test per obstacle finds the first such point; the geometry's own
+    :meth:`~planner.model.geometry.FlightGeometry.containing_obstacle` names the obstacle.
+    """
     if not instance.obstacles:
         return
     geo = instance.geometry
-    located: tuple[tuple[str, Sequence[ParkingPoint | Customer]], ...] = (
-        ("parking_points", instance.parking_points),
-        ("customers", instance.customers),
-    )
-    for kind, items in located:
-        for i, item in enumerate(items):
-            hit = geo.containing_obstacle(item.xy)
-            if hit is not None:
-                raise InputError(
-                    f"lies strictly inside obstacle {instance.obstacles[hit].id!r}",
-                    field=f"{kind}[{i}]",
-                    id=item.id,
-                )
+    located: list[tuple[str, int, ParkingPoint | Customer]] = [
+        ("parking_points", i, p) for i, p in enumerate(instance.parking_points)
+    ]
+    located += [("customers", i, c) for i, c in enumerate(instance.customers)]
+    if not located:
+        return
+    xy = np.array([item.xy for _, _, item in located], dtype=float)
+    inside = np.zeros(len(xy), dtype=bool)
+    for poly in geo.polygons:
+        inside |= shapely.contains_xy(poly, xy[:, 0], xy[:, 1])
+    for n in np.flatnonzero(inside):
+        kind, i, item = located[int(n)]
+        hit = geo.containing_obstacle(item.xy)
+        if hit is not None:
+            raise InputError(
+                f"lies strictly inside obstacle {instance.obstacles[hit].id!r}",
+                field=f"{kind}[{i}]",
+                id=item.id,
+            )

@@ -106,3 +106,11 @@ def test_reachability_is_checked_apart():
     ))  # fmt: skip
     with pytest.raises(InputError, match="no parking point is within drone range"):
         check_reachable(bare)
+
+
+def test_point_inside_an_obstacle_names_that_obstacle():
+    far = Obstacle("far", ((10.0, 10.0), (11.0, 10.0), (11.0, 11.0), (10.0, 11.0)))
+    box = Obstacle("box", ((5.5, 0.3), (6.5, 0.3), (6.5, 0.7), (5.5, 0.7)))
+    err = _broken(obstacles=(far, box))
+    assert (err.field, err.id) == ("customers[2]", "c2")
+    assert "inside obstacle 'box'" in str(err)
