@@ -27,6 +27,8 @@ app = typer.Typer(
 )
 console = Console()
 EXIT_INFEASIBLE = 3
+#: Exit status after Ctrl-C (128 + SIGINT), as shells report it.
+EXIT_INTERRUPTED = 130
 
 
 def _command(

@@ -15,7 +15,8 @@ from typing import Annotated, Any
 import typer
 import typer.core
 
-from planner.cli.app import EXIT_INFEASIBLE, _command, app, console
+from planner.cli.app import EXIT_INFEASIBLE, EXIT_INTERRUPTED, _command, app, console
+from planner.cli.live import live_status, stop_on_interrupt
 from planner.model.errors import InputError
 
 
@@ -93,8 +94,18 @@ def solve(
         ),
     ] = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print the evaluation as JSON.")] = False,
+    quiet: Annotated[
+        bool, typer.Option("--quiet", "-q", help="No live status line on stderr.")
+    ] = False,
 ) -> int:
-    """Solve an instance and print the evaluator's summary."""
+    """Solve an instance and print the evaluator's summary.
+
+    Without -m it runs the iterated local search (heuristic): best or tied-best on every
+    bundled paper instance at 10 s, and never worse than greedy. A live status line
+    (elapsed, best score, bound and gap, iterations) shows on stderr when it is a
+    terminal. Ctrl-C stops the search: the best plan so far is written and the exit
+    status is 130.
+    """
     from planner.cli.tables import result_table
     from planner.io.json_io import load_instance, save_solution, solution_to_dict
     from planner.solvers import DEFAULT_METHOD, params_class
@@ -111,13 +122,16 @@ def solve(
     if cls is not None:
         parse_params(cls, params, method)
     inst = load_instance(instance)
-    result = run_solve(inst, method, time_limit=time_limit, seed=seed, params=params)
+    with stop_on_interrupt() as interrupt, live_status(method, not quiet):
+        result = run_solve(inst, method, time_limit=time_limit, seed=seed, params=params)
     # No wall-clock time in the file: the same seed must give a byte-identical solution.
-    extra = {
+    extra: dict[str, Any] = {
         "status": result.status.value,
         "bound": result.bound,
         "metrics": result.evaluation.to_dict(),
     }
+    if interrupt.requested:
+        extra["note"] = "interrupted (Ctrl-C): the best plan found before the stop"
     solution = replace(result.solution, extra={**result.solution.extra, **extra})
     if output is not None:
         save_solution(solution, output)
@@ -135,6 +149,9 @@ def solve(
         console.print(result_table(result))
         for v in result.evaluation.violations:
             console.print(f"[red]violation[/] {v.code} {' '.join(v.ids)}: {v.message}")
+    if interrupt.requested:
+        print("interrupted: wrote the best plan found so far", file=sys.stderr)
+        return EXIT_INTERRUPTED
     return 0 if result.status.value in ("OPTIMAL", "FEASIBLE") else EXIT_INFEASIBLE
 
 

@@ -17,6 +17,7 @@ from typing import Any, NamedTuple, Protocol
 from planner.model.errors import InputError
 from planner.model.instance import Instance
 from planner.solvers.params import ParamsObject, params_dict, parse_params
+from planner.solvers.progress import report as report_progress
 from planner.solvers.result import SolveResult
 
 
@@ -60,7 +61,11 @@ def _lazy(entry: Entry) -> Solver:
 
 SOLVERS: dict[str, Solver] = {method: _lazy(entry) for method, entry in BUILTIN.items()}
 
-DEFAULT_METHOD = "hybrid"
+#: What ``solve`` runs when no method is named: the iterated local search, which scores
+#: best or tied-best on every bundled paper instance at 10 s (README's headline; MCTS
+#: ties it, the MIP proves paper-s only, the hybrid's RL flights cost 0.2-3.5 %), and
+#: which starts from the greedy plan, so it is never worse than greedy at any time limit.
+DEFAULT_METHOD = "heuristic"
 
 
 def _check_method(method: str) -> None:
@@ -132,4 +137,7 @@ def solve(
         raw = params_dict(checked)
     else:
         raise InputError("this method takes a mapping", field="params", id=method)
-    return SOLVERS[method](instance, time_limit=time_limit, seed=seed, params=raw)
+    result = SOLVERS[method](instance, time_limit=time_limit, seed=seed, params=raw)
+    if result.evaluation.feasible:  # the evaluator's score of the returned plan, last
+        report_progress(incumbent=result.score, bound=result.bound, phase="done")
+    return result

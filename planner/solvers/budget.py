@@ -10,11 +10,33 @@ takes an injectable clock so that tests check it without sleeping.
 from __future__ import annotations
 
 import math
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
 Clock = Callable[[], float]
+
+# Set by request_stop (the CLI's Ctrl-C handler, or any thread of a library user): every
+# budget then reads as spent, so each search loop ends the way it does at its time limit
+# and the solver returns the best plan it has. Process-wide on purpose: a signal handler
+# cannot reach the budgets of a running solve.
+_STOP = threading.Event()
+
+
+def request_stop() -> None:
+    """Ask the running solve(s) to stop now and return their best plan so far."""
+    _STOP.set()
+
+
+def clear_stop() -> None:
+    """Forget an earlier stop request (a new solve starts with one cleared)."""
+    _STOP.clear()
+
+
+def stop_requested() -> bool:
+    """Whether :func:`request_stop` was called since the last :func:`clear_stop`."""
+    return _STOP.is_set()
 
 
 @dataclass(frozen=True)
@@ -57,12 +79,14 @@ class Budget:
         return self.clock() - self.start
 
     def left(self) -> float:
-        """Seconds left (never negative)."""
+        """Seconds left (never negative; 0 once a stop was requested)."""
+        if _STOP.is_set():
+            return 0.0
         return max(0.0, self.deadline - self.clock())
 
     def done(self) -> bool:
-        """Whether the budget has run out."""
-        return self.clock() >= self.deadline
+        """Whether the budget has run out (or a stop was requested)."""
+        return _STOP.is_set() or self.clock() >= self.deadline
 
     def first(self, fraction: float) -> Budget:
         """The first ``fraction`` of this budget: same start, ``fraction * seconds`` long.

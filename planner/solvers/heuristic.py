@@ -37,6 +37,7 @@ from planner.routing.state import RouteState
 from planner.solvers.budget import Budget
 from planner.solvers.greedy import GreedyParams, solve_greedy
 from planner.solvers.params import at_least, parse_params
+from planner.solvers.progress import report as report_progress
 from planner.solvers.result import SolveResult, make_result
 
 #: Nearest parking points considered per stop by the local search.
@@ -113,6 +114,8 @@ def iterated_local_search(
     cur = state.stops()
     best_s, best_v, best = cur_s, cur_v, [list(r) for r in cur]
     stats.history.append((budget.elapsed(), best_s))
+    if best_v <= SEARCH_BALANCE_EPS_MIN:
+        report_progress(incumbent=best_s)
     n = data.n_parking
     rest = Budget.until(budget.deadline, budget.clock)  # what the rounds have left
     rounds = 0
@@ -125,6 +128,7 @@ def iterated_local_search(
         if budget.done():
             break
         rounds += 1
+        report_progress(iterations=stats.rounds + rounds)
         progress = rounds / max_iterations if max_iterations else _progress(rest)
         strength = int(rng.integers(1, 2 + min(4, n // 8)))
         touched = perturb(state, near, rng, strength)
@@ -135,6 +139,7 @@ def iterated_local_search(
             best_s, best_v, best = s, v, state.stops()
             last_best = rounds
             stats.history.append((budget.elapsed(), best_s))
+            report_progress(incumbent=best_s)
             if on_best is not None:
                 on_best(best_s, best)
         threshold = ACCEPT_FRACTION * abs(best_s) * max(0.0, 1.0 - progress)

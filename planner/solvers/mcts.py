@@ -44,6 +44,7 @@ from planner.solvers.budget import Budget
 from planner.solvers.greedy import GreedyParams, solve_greedy
 from planner.solvers.heuristic import SEARCH_SHARE, IlsStats, iterated_local_search, routes_of
 from planner.solvers.params import at_least, between, parse_params
+from planner.solvers.progress import report as report_progress
 from planner.solvers.result import SolveResult, make_result
 
 Routes = list[list[int]]
@@ -196,9 +197,11 @@ class _Search:
             if cap is not None and self.iterations >= cap:
                 break
             self.iterations += 1
+            report_progress(iterations=self.iterations, phase="tree")
             if not tree.iterate(self.budget):
                 continue
             self.history.append((self.budget.elapsed(), tree.best_score))
+            report_progress(incumbent=tree.best_score)
             self.phases += 1
             better = self.intensify(tree.best_routes, False)
             if better is not None and better[0] > tree.best_score + 1e-9:

@@ -14,9 +14,10 @@ from typing import Any
 
 from planner.model.instance import Instance, Truck
 from planner.model.solution import Solution, Sortie
-from planner.solvers.budget import Budget
+from planner.solvers.budget import Budget, stop_requested
 from planner.solvers.hybrid.flights import check_flown, count_fallbacks, fallback_sortie
 from planner.solvers.hybrid.protocol import FlownSortie, StopFlyer
+from planner.solvers.progress import report as report_progress
 
 
 def fly_plan(
@@ -30,19 +31,24 @@ def fly_plan(
 ) -> Solution:
     """The plan with each stop's sorties flown by ``flyer`` (fallbacks where it fails).
 
-    Past the time limit each remaining stop is flown once (no sampled re-flights).
+    Once the time limit has passed (or a stop was requested, e.g. by Ctrl-C), the
+    remaining stops are not flown: their sorties take the shortest paths, counted as
+    fallbacks with reason ``time_limit`` (``interrupted``), so that the solve ends on time.
     """
     sorties: list[Sortie] = []
     for stop_no, (truck, pid, queue) in enumerate(_stops(instance, plan)):
+        late = budget.done()
+        report_progress(phase="flying", iterations=stop_no)
         sorties += _fly_stop(
             instance,
             truck,
             pid,
             queue,
-            flyer,
+            None if late else flyer,
             seed=seed * 10_007 + stop_no,
             use_or_assignment=use_or_assignment,
-            retries=0 if budget.done() else retries,
+            retries=retries,
+            unflown=("interrupted" if stop_requested() else "time_limit") if late else None,
         )
     return Solution(plan.instance, "hybrid", plan.routes, tuple(sorties))
 
@@ -67,13 +73,15 @@ def _fly_stop(
     seed: int,
     use_or_assignment: bool,
     retries: int,
+    unflown: str | None = None,
 ) -> list[Sortie]:
-    """One stop's sorties: flown ones that pass the rules, fallbacks for the rest."""
+    """One stop's sorties: flown ones that pass the rules, fallbacks for the rest
+    (``unflown``: the reason when the stop is deliberately not flown)."""
     customers = [s.customer for s in queue]
     assignment = {s.customer: s.drone for s in queue}
     flown: dict[str, FlownSortie] = {}
     order = customers
-    failure = "rl_unavailable"
+    failure = unflown or "rl_unavailable"
     if flyer is not None:
         try:
             results = flyer.fly_stop(

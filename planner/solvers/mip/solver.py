@@ -13,6 +13,7 @@ floating point so the returned plan is the true optimum (``docs/mip.md``).
 from __future__ import annotations
 
 import math
+import threading
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -23,12 +24,14 @@ from ortools.sat.python import cp_model
 from planner.model.instance import Instance
 from planner.planning.plan_data import PlanData, build_solution, plan_data
 from planner.planning.scheduling import Queues, schedule_times
-from planner.solvers.budget import Budget
+from planner.solvers.budget import Budget, stop_requested
 from planner.solvers.greedy import GreedyParams, solve_greedy
 from planner.solvers.mip.bound import relaxation_bound
 from planner.solvers.mip.candidates import Candidates, Plan, build_candidates, plan_score
 from planner.solvers.mip.model import MipModel
 from planner.solvers.params import above, at_least, parse_params
+from planner.solvers.progress import report as report_progress
+from planner.solvers.progress import tracked as progress_tracked
 from planner.solvers.result import SolveResult, make_result
 
 #: Default CP-SAT workers: the project's machines have two cores.
@@ -181,6 +184,7 @@ class _Run:
         key = (score, _key(plan.routes))
         if self.best is None or key > (self.best[0], _key(self.best[1])):
             self.best = (score, plan.routes, plan.queues(cands))
+            report_progress(incumbent=score)
 
     def offer_greedy(self, cands: Candidates, greedy: SolveResult) -> None:
         plan = _greedy_plan(self.data, cands, greedy)
@@ -217,7 +221,7 @@ class _Run:
             if self.budget.left() <= MIN_SOLVE_S:
                 return True
             solver = _solver(self.budget.left(), self.seed, self.opts.workers, self.opts.log)
-            status = solver.solve(model.model)
+            status = _solve_stoppable(solver, model)
             info["cp_status"] = solver.status_name(status)
             if status == cp_model.INFEASIBLE:
                 # model is a relaxation of the remaining plans: nothing better exists
@@ -230,6 +234,7 @@ class _Run:
             if exact:  # the model is a relaxation of the problem: its bound is valid
                 b = model.score_of(solver.best_objective_bound) + model.eps
                 self.cp_bound = b if self.cp_bound is None else min(self.cp_bound, b)
+                report_progress(bound=self.cp_bound)
             found = [model.extract(solver)]
             if status == cp_model.OPTIMAL and self.budget.left() > MIN_SOLVE_S:
                 found += model.enumerate_window(j_star, self.budget.left(), self.opts.polish_cap)
@@ -246,6 +251,51 @@ class _Run:
                 return False
             model.forbid([p for p in found if not plan_score(self.data, cands, p)[1]])
         return False
+
+
+def _solve_stoppable(solver: cp_model.CpSolver, model: MipModel) -> Any:
+    """``solver.solve(model)``, stopped early when a stop is requested (Ctrl-C).
+
+    CP-SAT only looks at its own time limit, so a watcher thread polls the stop request
+    and calls ``stop_search``. While a progress display is tracking the solve, a solution
+    callback also reports each improving CP-SAT solution (only then: the callback is
+    the one thing that could change how CP-SAT runs, and plain solves stay as they were).
+    """
+    finished = threading.Event()
+
+    def watch() -> None:
+        while not finished.wait(0.05):
+            if stop_requested():
+                solver.stop_search()
+                return
+
+    watcher = threading.Thread(target=watch, name="mip-stop-watch", daemon=True)
+    watcher.start()
+    try:
+        if progress_tracked():
+            return solver.solve(model.model, _Reporter(model))
+        return solver.solve(model.model)
+    finally:
+        finished.set()
+        watcher.join()
+
+
+class _Reporter(cp_model.CpSolverSolutionCallback):
+    """Reports CP-SAT's improving solutions (as scores) to the progress display."""
+
+    def __init__(self, model: MipModel) -> None:
+        super().__init__()
+        self.model = model
+        self.count = 0
+
+    def on_solution_callback(self) -> None:
+        self.count += 1
+        report_progress(
+            incumbent=self.model.score_of(self.objective_value) - self.model.eps,
+            bound=self.model.score_of(self.best_objective_bound) + self.model.eps,
+            iterations=self.count,
+            phase="CP-SAT",
+        )
 
 
 def _key(routes: tuple[tuple[int, ...], ...]) -> tuple[Any, ...]:

@@ -142,10 +142,14 @@ def test_kernels_are_built_while_loading() -> None:
     assert result.info["rl_load_s"] >= 0.3
 
 
-def test_no_reflights_past_the_time_limit() -> None:
+def test_nothing_is_flown_past_the_time_limit() -> None:
+    """Once the limit has passed (here during the warm-up), stops take the shortest paths,
+    counted as ``time_limit`` fallbacks, so that the solve ends on time."""
     flyer = FakeFlyer(_detour(1.0), warm_s=0.2)
-    _solve(_instance("paper-s"), flyer, limit=0.1, rl_retries=5)
-    assert flyer.calls and all(c["retries"] == 0 for c in flyer.calls)
+    res = _solve(_instance("paper-s"), flyer, limit=0.1, rl_retries=5)
+    assert not flyer.calls
+    assert res.evaluation.feasible
+    assert res.info["fallback_reasons"] == {"time_limit": len(res.solution.sorties)}
 
 
 def test_rule_breaking_flights_fall_back() -> None:
@@ -321,7 +325,7 @@ def test_bad_value_names_its_param() -> None:
 @pytest.mark.parametrize("name", ["paper-s", "paper-m"])
 def test_hybrid_with_shipped_policy_is_feasible(name: str) -> None:
     inst = _instance(name)
-    result = solve_hybrid(inst, time_limit=2.0, seed=0, params=FAST)
+    result = solve_hybrid(inst, time_limit=60.0, seed=0, params=FAST)
     ev = evaluate(inst, result.solution)
     assert ev.feasible, ev.violations
     assert all(s.path is not None and len(s.path) >= 2 for s in result.solution.sorties)
