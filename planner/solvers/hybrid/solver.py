@@ -143,7 +143,9 @@ def solve_hybrid(
     solution = _keep_balance(instance, solution, evaluation, or_result.evaluation, info)
     info["rl_runtime_s"] = time.perf_counter() - rl_started
     info.update(flight_stats(instance, solution))
-    extra = {"hybrid": {k: v for k, v in info.items() if k != "or_errors"}}
+    # Wall-clock figures (keys ending in _s) stay in info, for the printed summary: the
+    # file must be byte-identical for the same seed.
+    extra = {"hybrid": {k: v for k, v in info.items() if k != "or_errors" and not k.endswith("_s")}}
     solution = Solution(solution.instance, "hybrid", solution.routes, solution.sorties, extra)
     return make_result(
         instance,

@@ -6,6 +6,7 @@ Most tests hand the solver a stand-in :class:`~planner.solvers.hybrid.protocol.S
 
 from __future__ import annotations
 
+import json
 import math
 import sys
 import time
@@ -385,3 +386,19 @@ def test_real_flights_are_kept_or_counted(barely_trained: str) -> None:
         if s.extra.get("rl"):
             assert s.flight_min is not None
             assert s.flight_min >= inst.shortest_flight_min(s.parking_point, s.customer) - 1e-6
+
+
+def test_same_seed_gives_a_byte_identical_solution_file() -> None:
+    """No wall-clock figure reaches the file: two runs with one seed write the same bytes."""
+    from planner.io.json_io import solution_to_dict
+
+    inst = _instance("paper-s")
+    params = {"or_method": "heuristic", "or_params": {"max_iterations": 10}}
+    texts = [
+        json.dumps(
+            solution_to_dict(solve_hybrid(inst, time_limit=60, seed=3, params=params).solution)
+        )
+        for _ in range(2)
+    ]
+    assert texts[0] == texts[1]
+    assert not [k for k in json.loads(texts[0])["hybrid"] if k.endswith("_s")]
