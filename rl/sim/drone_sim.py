@@ -30,22 +30,44 @@ import numpy as np
 from rl.sim.config import EnvOptions
 from rl.sim.geometry import Geodesics, Obstacles
 from rl.sim.kernels import step as ks
+from rl.sim.kernels.params import (
+    DONE,
+    FLYING,
+    LOADING,
+    LOST,
+    READY,
+    KernelParams,
+    pack,
+)
 from rl.sim.world import Layout
 
-LOADING, READY, FLYING, DONE, LOST = ks.LOADING, ks.READY, ks.FLYING, ks.DONE, ks.LOST
+__all__ = [
+    "DIRECTIONS",
+    "DONE",
+    "FLYING",
+    "LOADING",
+    "LOST",
+    "READY",
+    "DroneSim",
+    "FlightRecord",
+    "Stats",
+]
 _S = np.sqrt(0.5)
 #: Action directions: 0 hover, 1 N (forward), 2 S (backward), 3 W (left), 4 E (right),
 #: then 5 NE, 6 NW, 7 SE, 8 SW.
 DIRECTIONS = np.array(
     [[0, 0], [0, 1], [0, -1], [-1, 0], [1, 0], [_S, _S], [-_S, _S], [_S, -_S], [-_S, -_S]]
 )
-#: Airspace around the truck (km) where launching/landing drones are not checked for proximity.
-TRUCK_AIRSPACE_KM = 0.1
 
 
 @dataclass
-class Sortie:
-    """A flown sortie (out to a customer and back, or an aborted flight)."""
+class FlightRecord:
+    """The log of one flight in the simulation: launch to docking, or to the battery running out.
+
+    Not a planned :class:`planner.model.solution.Sortie`: it is what a drone actually flew,
+    with the steps it took and, when recording, its polyline; ``customer`` stays -1 when it
+    delivered nothing, ``returned`` says whether it docked.
+    """
 
     drone: int
     customer: int
@@ -65,7 +87,7 @@ class Stats:
     battery_losses: int = 0
     blocked: int = 0
     redundant: int = 0
-    sorties: list[Sortie] = field(default_factory=list)
+    sorties: list[FlightRecord] = field(default_factory=list)
 
 
 class DroneSim:
@@ -84,7 +106,8 @@ class DroneSim:
     -----
     The state arrays (``pos``, ``vel``, ``status``, ``G``, ``W`` ...) are updated in place
     by the compiled step: copy one to keep it across steps, and assign into it
-    (``sim.pos[:] = ...``) rather than rebinding it.
+    (``sim.pos[:] = ...``) rather than rebinding it (the kernels' argument tuples are built
+    once and hold the arrays themselves).
     """
 
     def __init__(self, layout: Layout, options: EnvOptions, record: bool = False) -> None:
@@ -99,9 +122,11 @@ class DroneSim:
         truck = np.ascontiguousarray(layout.truck, dtype=float)
         self.geo = Geodesics(self.obstacles, np.vstack([customers, truck[None]]))
         spec = layout.drone
-        self.step_km = spec.speed_kmh / 60.0 * options.dt_min
-        self.battery_steps = max(1, round(spec.max_flight_min / options.dt_min))
-        self.load_steps = round(spec.handling_min / options.dt_min)
+        #: The kernels' parameters (:mod:`rl.sim.kernels.params`), the step conversions included.
+        self.params: KernelParams = pack(layout, options)
+        self.step_km = self.params.step_km
+        self.battery_steps = self.params.battery_steps
+        self.load_steps = self.params.load_steps
         self.dirs = np.ascontiguousarray(DIRECTIONS[: options.n_actions])
         self.shortest_min = 2.0 * self.geo.tt[-1, :c] / spec.speed_kmh * 60.0
         self.t = 0
@@ -120,20 +145,9 @@ class DroneSim:
         self.move_ok = np.empty((n, len(self.dirs)), dtype=bool)
         self._gpos = np.full((n, 2), np.nan)  # where G, W, move_ok were last computed
         self.stats = Stats()
-        self.current: list[Sortie | None] = [None] * n
+        self.current: list[FlightRecord | None] = [None] * n
         #: Constant inputs of the observation kernels (filled by :mod:`rl.sim.observations`).
         self.obs_cache: tuple[Any, ...] | None = None
-        w = options.reward
-        # The kernels' parameter vectors (layout in rl.sim.kernels.step's docstring).
-        self._par = np.array(
-            [self.step_km, options.dt_min, options.damping, options.delivery_km,
-             options.dock_km, layout.start_min, layout.horizon_min, w.obstacle,
-             w.redundant_visit, w.delivery_scale, w.battery_loss, w.step_cost, w.proximity_km,
-             w.proximity, w.collision_km, w.collision, w.approach_per_km, w.unreturned,
-             TRUCK_AIRSPACE_KM]
-        )  # fmt: skip
-        damped = int(options.dynamics != "kinematic")
-        self._ipar = np.array([damped, self.battery_steps, self.load_steps, layout.max_steps])
         self._allowed = np.ascontiguousarray(layout.allowed, dtype=bool)
         self._rewards = np.ascontiguousarray(layout.rewards, dtype=float)
         self._world = (customers, truck, self._rewards, self._allowed, self.geo.targets,
@@ -145,12 +159,12 @@ class DroneSim:
                           self._allowed, self.served, self.battery_steps)  # fmt: skip
         self.refresh()
         self.phi = ks.potential(self.G, self.served, self.carrying, self._allowed)
-
-    @property
-    def _state(self) -> tuple[np.ndarray, ...]:
-        return (self.pos, self.vel, self.battery, self.carrying, self.status, self.load_left,
-                self.served, self.served_by, self.served_min, self.in_contact, self.G, self.W,
-                self.move_ok, self.phi, self._gpos)  # fmt: skip
+        #: The step kernel's state tuple, built once: building it per step costs more than
+        #: some of the step's phases.
+        self._state = (self.pos, self.vel, self.battery, self.carrying, self.status,
+                       self.load_left, self.served, self.served_by, self.served_min,
+                       self.in_contact, self.G, self.W, self.move_ok, self.phi,
+                       self._gpos)  # fmt: skip
 
     # -- derived quantities ---------------------------------------------------------------
     @property
@@ -164,7 +178,7 @@ class DroneSim:
 
     def values(self) -> np.ndarray:
         """Reward each customer would pay if delivered now."""
-        return np.asarray(ks.values(self._rewards, self.t, self._par))
+        return np.asarray(ks.values(self._rewards, self.t, self.params.par))
 
     def refresh(self) -> None:
         """Recompute geodesics from the drones and the obstacle action mask."""
@@ -187,9 +201,10 @@ class DroneSim:
         """
         a = np.asarray(actions).astype(np.int64, copy=False).reshape(self.n)
         self.t += 1
+        par, ipar = self.params
         r, terminated, truncated, launch, lx, ly, counts = ks.step(
-            a, self.t, self._par, self._ipar, self.dirs, self._state, self._world,
-            self.obstacles.geom, self._events,
+            a, self.t, par, ipar, self.dirs, self._state, self._world, self.obstacles.geom,
+            self._events,
         )  # fmt: skip
         st = self.stats
         st.blocked += counts[0]
@@ -198,13 +213,13 @@ class DroneSim:
         st.collisions += counts[3]
         st.battery_losses += counts[4]
         if launch >= 0:
-            self.current[launch] = Sortie(launch, -1, self.t - 1, path=[(lx, ly)])
+            self.current[launch] = FlightRecord(launch, -1, self.t - 1, path=[(lx, ly)])
         if counts[2] or counts[4] or counts[5] or self.record:
             self._bookkeeping()
         return r, terminated, truncated
 
     def _bookkeeping(self) -> None:
-        """Sortie records of the drones with an event this step (few, so plain Python)."""
+        """Flight records of the drones with an event this step (few, so plain Python)."""
         cust, closest, new, docked, lost, air = self._events
         if self.record:
             for i in np.nonzero(air)[0]:

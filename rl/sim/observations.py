@@ -29,11 +29,33 @@ import numpy as np
 from rl.sim.config import EnvOptions
 from rl.sim.drone_sim import DIRECTIONS, FLYING, READY, DroneSim
 from rl.sim.kernels import observations as kernels_obs
+from rl.sim.kernels.observations import (
+    CUSTOMER_STATE,
+    DRONE_STATE,
+    GLOBAL_EXTRA,
+    PER_CUSTOMER,
+    PER_DRONE,
+    SELF,
+    TRUCK,
+)
+from rl.sim.kernels.params import GLOBAL_SCALE_KM
 
-SELF, TRUCK, PER_CUSTOMER, PER_DRONE = 9, 4, 9, 6
-DRONE_STATE, CUSTOMER_STATE, GLOBAL_EXTRA = 7, 4, 2
-#: Global-state coordinates are divided by this (km).
-GLOBAL_SCALE_KM = 3.0
+__all__ = [
+    "CUSTOMER_STATE",
+    "DRONE_STATE",
+    "GLOBAL_EXTRA",
+    "GLOBAL_SCALE_KM",
+    "PER_CUSTOMER",
+    "PER_DRONE",
+    "SELF",
+    "TRUCK",
+    "action_mask",
+    "global_size",
+    "global_state",
+    "local_obs",
+    "local_size",
+    "slot_obs",
+]
 
 
 def local_size(opt: EnvOptions) -> int:
@@ -54,29 +76,24 @@ def global_size(opt: EnvOptions) -> int:
 
 
 def _prepared(sim: DroneSim) -> tuple[Any, ...]:
-    """The kernels' constant inputs for ``sim`` (built on first use, kept on the sim)."""
+    """The observation kernels' inputs for ``sim`` but the step (built once, kept on the sim).
+
+    ``(par, ipar, state, world, geo, local size, global size)``: the scalar parameters are
+    ``sim.params``, the vectors the step kernel reads; ``state`` holds ``sim``'s state arrays
+    themselves, which the step updates in place.
+    """
     if sim.obs_cache is None:
-        opt, lay = sim.opt, sim.layout
-        par = np.array(
-            [sim.step_km, opt.dt_min, lay.start_min, lay.horizon_min, lay.drone.max_flight_min,
-             opt.ray_km, GLOBAL_SCALE_KM]
-        )  # fmt: skip
-        ipar = np.array(
-            [sim.battery_steps, sim.load_steps, lay.max_steps, opt.k_customers, opt.m_drones,
-             opt.n_rays, opt.max_drones, opt.max_customers]
-        )  # fmt: skip
+        opt = sim.opt
+        state = (sim.pos, sim.vel, sim.battery, sim.carrying, sim.status, sim.load_left,
+                 sim.served, sim.G, sim.W, sim.move_ok)  # fmt: skip
         back = np.ascontiguousarray(sim.geo.tt[: sim.c, sim.c])
         world = (sim.geo.targets[: sim.c], sim._rewards, sim._allowed, back)
         ray_dirs = np.ascontiguousarray(DIRECTIONS[1 : 1 + opt.n_rays], dtype=float)
         obs = sim.obstacles
         geo = (ray_dirs, obs.edge_start, obs.edge_vec, sim.geo.targets[sim.c], obs.edge_box)
-        sim.obs_cache = (par, ipar, world, geo, local_size(opt), global_size(opt))
+        par, ipar = sim.params
+        sim.obs_cache = (par, ipar, state, world, geo, local_size(opt), global_size(opt))
     return sim.obs_cache
-
-
-def _state(sim: DroneSim) -> tuple[np.ndarray, ...]:
-    return (sim.pos, sim.vel, sim.battery, sim.carrying, sim.status, sim.load_left, sim.served,
-            sim.G, sim.W, sim.move_ok)  # fmt: skip
 
 
 def action_mask(sim: DroneSim) -> np.ndarray:
@@ -94,25 +111,25 @@ def local_obs(
 
     With ``rows`` (drone indices) only those drones' observations, in that order.
     """
-    par, ipar, world, geo, n_local, _ = _prepared(sim)
+    par, ipar, state, world, geo, n_local, _ = _prepared(sim)
     idx = sim.drone_index if rows is None else np.asarray(rows, dtype=np.int64)
     if out is None:
         out = np.empty((len(idx), n_local), dtype=np.float32)
-    kernels_obs.local_obs(out, idx, sim.t, par, ipar, _state(sim), world, geo)
+    kernels_obs.local_obs(out, idx, sim.t, par, ipar, state, world, geo)
     return out
 
 
 def global_state(sim: DroneSim, out: np.ndarray | None = None) -> np.ndarray:
     """``(global_size,)`` float32 padded global state (drones, customers, time)."""
-    par, ipar, world, geo, _, n_global = _prepared(sim)
+    par, ipar, state, world, geo, _, n_global = _prepared(sim)
     if out is None:
         out = np.empty(n_global, dtype=np.float32)
-    kernels_obs.global_state(out, sim.t, par, ipar, _state(sim), world, geo)
+    kernels_obs.global_state(out, sim.t, par, ipar, state, world, geo)
     return out
 
 
 def slot_obs(sim: DroneSim, out: np.ndarray) -> np.ndarray:
     """Training slot rows ``[local | global]``, ``(N, local_size + global_size)``, into ``out``."""
-    par, ipar, world, geo, n_local, _ = _prepared(sim)
-    kernels_obs.slot_obs(out, n_local, sim.t, par, ipar, _state(sim), world, geo)
+    par, ipar, state, world, geo, n_local, _ = _prepared(sim)
+    kernels_obs.slot_obs(out, n_local, sim.t, par, ipar, state, world, geo)
     return out

@@ -4,16 +4,14 @@
 call: handling, launch, motion, deliveries, docking, battery, proximity, the geodesic refresh
 and the shaping reward. It mutates the simulation's state arrays in place and reports the
 per-drone events (launch, delivery, docking, loss) that :class:`rl.sim.drone_sim.DroneSim` turns
-into :class:`rl.sim.drone_sim.Sortie` records in Python; only drones with an event cost Python time.
+into :class:`rl.sim.drone_sim.FlightRecord` records in Python; only drones with an event cost
+Python time.
 
-Parameter vectors (built once per simulation by :class:`rl.sim.drone_sim.DroneSim`):
-
-``par`` (float64)
-    step_km, dt_min, damping, delivery_km, dock_km, start_min, horizon_min, then the reward
-    weights obstacle, redundant_visit, delivery_scale, battery_loss, step_cost, proximity_km,
-    proximity, collision_km, collision, approach_per_km, unreturned, and the truck airspace.
-``ipar`` (int64)
-    damped dynamics (0/1), battery_steps, load_steps, max_steps.
+``par`` (float64) and ``ipar`` (int64) are the parameter vectors of
+:mod:`rl.sim.kernels.params`, packed once per simulation by :func:`rl.sim.kernels.params.pack`.
+Each phase of the step is its own function, called in the order of the rules; they share
+the per-drone reward vector ``r`` and add to it in that order, so the sums stay
+bit-identical to the single function they were split from.
 """
 
 from __future__ import annotations
@@ -23,8 +21,9 @@ import math
 import numpy as np
 from numba import njit
 
-from rl.sim.kernels.events import (
-    AIRSPACE_KM,
+from rl.sim.kernels.events import collisions, deliver, dock, drain_batteries
+from rl.sim.kernels.geometry import enters, geodesic_row, segments_from
+from rl.sim.kernels.params import (
     BATTERY_STEPS,
     DAMPED,
     DAMPING,
@@ -45,11 +44,7 @@ from rl.sim.kernels.events import (
     W_OBSTACLE,
     W_STEP,
     W_UNRETURNED,
-    deliver,
-    proximity,
-    seg_point,
 )
-from rl.sim.kernels.geometry import enters, geodesic_row, segments_from
 
 
 @njit(cache=True)
@@ -147,6 +142,96 @@ def refresh(
         gpos[i, 0], gpos[i, 1] = px, py
 
 
+@njit(cache=True, inline="always")
+def _launch(actions: np.ndarray, status: np.ndarray, load_left: np.ndarray, na: int) -> tuple:  # type: ignore[type-arg]
+    """Clipped actions, one handling step of loading drones, and the launch pad.
+
+    One launch pad: the lowest-index READY drone that moves goes; the others hover. Returns
+    ``(actions, launching drone or -1, movers)``, the movers being the airborne drones and
+    the launching one.
+    """
+    n = actions.shape[0]
+    a = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        a[i] = min(max(actions[i], 0), na - 1)
+        if status[i] == LOADING:
+            load_left[i] -= 1
+    launch = -1
+    for i in range(n):
+        if status[i] == READY and a[i] != 0:
+            if launch < 0:
+                launch = i
+            else:
+                a[i] = 0
+    movers = np.zeros(n, dtype=np.bool_)
+    for i in range(n):
+        movers[i] = status[i] == FLYING or i == launch
+    return a, launch, movers
+
+
+@njit(cache=True, inline="always")
+def _move(
+    a: np.ndarray,
+    movers: np.ndarray,
+    old: np.ndarray,
+    vel: np.ndarray,
+    move_ok: np.ndarray,
+    dirs: np.ndarray,
+    damped: bool,
+    step_km: float,
+    dt: float,
+    k_damp: float,
+    w_obstacle: float,
+    geom: tuple,  # type: ignore[type-arg]
+    r: np.ndarray,
+) -> tuple:  # type: ignore[type-arg]
+    """Where each drone's move ends (a blocked move keeps it where it is); updates ``vel``.
+
+    Returns ``(new positions, blocked moves)``; blocked moves are charged into ``r``.
+    """
+    n = old.shape[0]
+    speed = step_km / dt
+    new = np.empty((n, 2))
+    n_blocked = 0
+    for i in range(n):
+        if damped:
+            vx = (1.0 - k_damp) * vel[i, 0] + k_damp * speed * dirs[a[i], 0]
+            vy = (1.0 - k_damp) * vel[i, 1] + k_damp * speed * dirs[a[i], 1]
+            mx, my = vx * dt, vy * dt
+            blocked = movers[i] and enters(
+                old[i, 0], old[i, 1], old[i, 0] + mx, old[i, 1] + my, geom
+            )
+            vel[i, 0], vel[i, 1] = (vx, vy) if movers[i] else (0.0, 0.0)
+            if blocked:
+                vel[i, 0], vel[i, 1] = 0.0, 0.0
+        else:
+            mx, my = dirs[a[i], 0] * step_km, dirs[a[i], 1] * step_km
+            blocked = movers[i] and not move_ok[i, a[i]]
+        if not (movers[i] and not blocked):
+            mx, my = 0.0, 0.0
+        new[i, 0], new[i, 1] = old[i, 0] + mx, old[i, 1] + my
+        if not damped:
+            vel[i, 0], vel[i, 1] = mx / dt, my / dt
+        if blocked:
+            r[i] -= w_obstacle
+            n_blocked += 1
+    return new, n_blocked
+
+
+@njit(cache=True, inline="always")
+def _episode_end(status: np.ndarray, truncate: bool, w_unreturned: float, r: np.ndarray) -> tuple:  # type: ignore[type-arg]
+    """``(terminated, truncated)``; at truncation drones still away pay ``w_unreturned``."""
+    terminated = True
+    for i in range(status.shape[0]):
+        terminated &= status[i] == DONE or status[i] == LOST
+    truncated = (not terminated) and truncate
+    if truncated:
+        for i in range(status.shape[0]):
+            if status[i] == FLYING:
+                r[i] -= w_unreturned
+    return terminated, truncated
+
+
 @njit(cache=True)
 def step(
     actions: np.ndarray,
@@ -177,126 +262,41 @@ def step(
     pos, vel, battery, carrying, status, load_left, served, served_by = state[:8]
     served_min, in_contact, g, w, move_ok, phi, gpos = state[8:]
     customers, truck, rewards, allowed, targets, gverts, tv = world
-    ev_cust, ev_closest, ev_new, ev_dock, ev_lost, ev_air = events
-    n, c, na = pos.shape[0], customers.shape[0], dirs.shape[0]
-    step_km, dt = par[STEP_KM], par[DT_MIN]
-    time_min = t * dt
+    ev_cust, ev_closest, _, ev_dock, ev_lost, _ = events
+    n = pos.shape[0]
     r = np.zeros(n)
-    a = np.empty(n, dtype=np.int64)
-    for i in range(n):
-        a[i] = min(max(actions[i], 0), na - 1)
-        if status[i] == LOADING:
-            load_left[i] -= 1
-    # One launch pad: the lowest-index READY drone that moves goes; the others hover.
-    launch = -1
-    for i in range(n):
-        if status[i] == READY and a[i] != 0:
-            if launch < 0:
-                launch = i
-            else:
-                a[i] = 0
-    movers = np.zeros(n, dtype=np.bool_)
-    for i in range(n):
-        movers[i] = status[i] == FLYING or i == launch
-    # Motion (a blocked move keeps the drone where it is).
-    speed = step_km / dt
+    a, launch, movers = _launch(actions, status, load_left, dirs.shape[0])
     old = pos.copy()
-    new = np.empty((n, 2))
-    blocked = np.zeros(n, dtype=np.bool_)
-    n_blocked = 0
-    k_damp = par[DAMPING]
-    for i in range(n):
-        if ipar[DAMPED]:
-            vx = (1.0 - k_damp) * vel[i, 0] + k_damp * speed * dirs[a[i], 0]
-            vy = (1.0 - k_damp) * vel[i, 1] + k_damp * speed * dirs[a[i], 1]
-            mx, my = vx * dt, vy * dt
-            blocked[i] = movers[i] and enters(
-                old[i, 0], old[i, 1], old[i, 0] + mx, old[i, 1] + my, geom
-            )
-            vel[i, 0], vel[i, 1] = (vx, vy) if movers[i] else (0.0, 0.0)
-            if blocked[i]:
-                vel[i, 0], vel[i, 1] = 0.0, 0.0
-        else:
-            mx, my = dirs[a[i], 0] * step_km, dirs[a[i], 1] * step_km
-            blocked[i] = movers[i] and not move_ok[i, a[i]]
-        if not (movers[i] and not blocked[i]):
-            mx, my = 0.0, 0.0
-        new[i, 0], new[i, 1] = old[i, 0] + mx, old[i, 1] + my
-        if not ipar[DAMPED]:
-            vel[i, 0], vel[i, 1] = mx / dt, my / dt
-        if blocked[i]:
-            r[i] -= par[W_OBSTACLE]
-            n_blocked += 1
+    new, n_blocked = _move(
+        a, movers, old, vel, move_ok, dirs, ipar[DAMPED] != 0, par[STEP_KM], par[DT_MIN],
+        par[DAMPING], par[W_OBSTACLE], geom, r,
+    )  # fmt: skip
     if launch >= 0:
         status[launch] = FLYING
     flying = status == FLYING
-    vals = values(rewards, t, par)
     served_before = served.copy()
     delivered = np.zeros(n, dtype=np.bool_)
     ev_cust[:] = -1
-    n_redundant, n_delivered = 0, 0
-    if c:
-        n_redundant, n_delivered = deliver(
-            old, new, flying, (carrying, served, served_by, served_min), customers, allowed,
-            vals, served_before, time_min, par, geom, r, delivered, ev_cust, ev_closest,
-        )  # fmt: skip
-    # Docking: an empty drone (or one with nothing left) passing the truck lands.
-    rem = remaining(allowed, served)
-    tx, ty = truck[0], truck[1]
-    for i in range(n):
-        dock = flying[i] and not delivered[i] and (not carrying[i] or not rem[i])
-        if dock:
-            dock = seg_point(old[i, 0], old[i, 1], new[i, 0], new[i, 1], tx, ty)[0] <= par[DOCK_KM]
-        if dock:
-            dock = not enters(new[i, 0], new[i, 1], tx, ty, geom)
-        ev_dock[i], ev_air[i] = dock, flying[i]
-        ev_new[i, 0], ev_new[i, 1] = new[i, 0], new[i, 1]
-        pos[i, 0], pos[i, 1] = new[i, 0], new[i, 1]
-        if dock:
-            pos[i, 0], pos[i, 1] = tx, ty
-            vel[i, 0], vel[i, 1] = 0.0, 0.0
-            if not carrying[i] and rem[i]:
-                status[i] = LOADING
-                load_left[i] = ipar[LOAD_STEPS]
-            else:
-                status[i] = DONE
-    # Battery, then the flight cost.
-    n_lost, n_docked = 0, 0
-    for i in range(n):
-        n_docked += ev_dock[i]
-        ev_lost[i] = False
-        if status[i] == FLYING:
-            battery[i] -= 1
-            if battery[i] <= 0:
-                status[i] = LOST
-                r[i] -= par[W_BATTERY]
-                ev_lost[i] = True
-                n_lost += 1
-        if status[i] == FLYING:
-            r[i] -= par[W_STEP]
-    # Proximity and collisions between airborne drones away from the truck.
-    air = np.zeros(n, dtype=np.bool_)
-    for i in range(n):
-        air[i] = (
-            status[i] == FLYING and math.hypot(pos[i, 0] - tx, pos[i, 1] - ty) > par[AIRSPACE_KM]
-        )
-    n_coll = proximity(pos, air, in_contact, par, r)
+    n_redundant, n_delivered = deliver(
+        old, new, flying, (carrying, served, served_by, served_min), customers, allowed,
+        values(rewards, t, par), served_before, t * par[DT_MIN], par, geom, r, delivered,
+        ev_cust, ev_closest,
+    )  # fmt: skip
+    dock(old, new, flying, delivered, remaining(allowed, served),
+         (pos, vel, carrying, status, load_left), truck[0], truck[1], par[DOCK_KM],
+         ipar[LOAD_STEPS], geom, (events[2], ev_dock, events[5]))  # fmt: skip
+    n_docked = int(ev_dock.sum())
+    n_lost = drain_batteries(status, battery, ev_lost, par[W_BATTERY], par[W_STEP], r)
+    n_coll = collisions(pos, status, truck[0], truck[1], in_contact, par, r)
     # Shaping towards the target, measured against the targets before this step's events.
-    refresh(pos, gpos, dirs, step_km, targets, gverts, tv, geom, g, w, move_ok)
+    refresh(pos, gpos, dirs, par[STEP_KM], targets, gverts, tv, geom, g, w, move_ok)
     phi_pre = potential(g, served_before, carrying | delivered, allowed)
     for i in range(n):
         if movers[i]:
             r[i] += par[W_APPROACH] * (phi[i] - phi_pre[i])
     finish_loading(status, load_left, carrying, battery, allowed, served, ipar[BATTERY_STEPS])
     phi[:] = potential(g, served, carrying, allowed)
-    terminated = True
-    for i in range(n):
-        terminated &= status[i] == DONE or status[i] == LOST
-    truncated = (not terminated) and t >= ipar[MAX_STEPS]
-    if truncated:
-        for i in range(n):
-            if status[i] == FLYING:
-                r[i] -= par[W_UNRETURNED]
+    terminated, truncated = _episode_end(status, t >= ipar[MAX_STEPS], par[W_UNRETURNED], r)
     lx, ly = (old[launch, 0], old[launch, 1]) if launch >= 0 else (0.0, 0.0)
     counts = (n_blocked, n_redundant, n_delivered, n_coll, n_lost, n_docked)
     return r, terminated, truncated, launch, lx, ly, counts
