@@ -23,6 +23,8 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from planner.model.lpt import lpt_assignment
+
 Queues = tuple[tuple[int, ...], ...]
 #: Per-job numbers: a sequence or a 1-D array.
 Floats = Sequence[float] | npt.NDArray[np.float64]
@@ -56,12 +58,7 @@ def lpt_schedule(busy_min: Floats, drones: int, weights: Floats | None = None) -
     """
     busy = np.asarray(busy_min, dtype=float)
     w = np.ones(len(busy)) if weights is None else np.asarray(weights, dtype=float)
-    loads = [0.0] * drones
-    queues: list[list[int]] = [[] for _ in range(drones)]
-    for k in sorted(range(len(busy)), key=lambda j: (-busy[j], j)):
-        d = min(range(drones), key=lambda i: (loads[i], i))
-        queues[d].append(k)
-        loads[d] += float(busy[k])
+    queues = lpt_assignment(busy, drones)
     return tuple(tuple(_smith(q, busy, w)) for q in queues)
 
 

@@ -6,12 +6,12 @@ drone. The learned policy is wrapped the same way by :class:`PolicyController`.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from typing import Protocol
 
 import numpy as np
 
 from planner.model.geometry import FlightGeometry
+from planner.model.lpt import lpt_assignment
 from rl.sim.drone_sim import FLYING, READY, DroneSim
 from rl.sim.observations import action_mask, local_obs
 
@@ -24,20 +24,6 @@ class Controller(Protocol):
     def reset(self, sim: DroneSim, rng: np.random.Generator) -> None: ...
 
     def actions(self, sim: DroneSim) -> np.ndarray: ...
-
-
-def lpt(durations: Sequence[float], drones: int) -> list[list[int]]:
-    """Longest-processing-time-first assignment of jobs to ``drones`` identical machines.
-
-    Returns each drone's job indices, in the order assigned (longest first).
-    """
-    loads = [0.0] * drones
-    out: list[list[int]] = [[] for _ in range(drones)]
-    for j in sorted(range(len(durations)), key=lambda j: (-durations[j], j)):
-        d = min(range(drones), key=lambda i: (loads[i], i))
-        out[d].append(j)
-        loads[d] += durations[j]
-    return out
 
 
 class RandomController:
@@ -93,7 +79,7 @@ class ScriptedController:
             self.paths[k] = path
         dur = sim.shortest_min + lay.drone.handling_min
         if lay.allowed.all():
-            queues = lpt(list(dur), sim.n)
+            queues = lpt_assignment(dur, sim.n)
         else:
             queues = [list(np.nonzero(lay.allowed[i])[0]) for i in range(sim.n)]
         self.queues = [sorted(q, key=lambda k: (dur[k], k)) for q in queues]

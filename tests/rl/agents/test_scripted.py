@@ -6,19 +6,11 @@ import numpy as np
 import pytest
 
 from planner.model.errors import InputError
-from rl.agents.scripted import RandomController, ScriptedController, lpt
+from rl.agents.scripted import RandomController, ScriptedController
 from rl.evaluation.tables import evaluate_controller
 from rl.sim.config import ScenarioConfig, resolve_scenario
 from rl.sim.drone_sim import DONE, FLYING
 from tests.helpers import make_sim
-
-
-def test_lpt_balances_loads() -> None:
-    jobs = [5.0, 4.0, 3.0, 3.0, 2.0, 2.0, 1.0]
-    out = lpt(jobs, 3)
-    assert sorted(j for q in out for j in q) == list(range(7))
-    loads = [sum(jobs[j] for j in q) for q in out]
-    assert max(loads) - min(loads) <= 2.0
 
 
 def test_scripted_beats_random_on_paper_s() -> None:
