@@ -1,4 +1,4 @@
-"""Parameter-shared PPO with a MAPPO-style centralised critic (one readable module).
+"""Parameter-shared PPO with a MAPPO-style centralised critic: the training loop.
 
 Every drone of every env copy is one slot of :class:`rl.envs.vec_env.DroneVecEnv`; one shared
 :class:`rl.agents.policy.MappoPolicy` flies them all. Rewards are normalised with SB3's
@@ -9,7 +9,9 @@ agent-steps (slot steps), the unit SB3 reports.
 Outputs under ``out``: ``policy.zip`` + ``vecnormalize.pkl`` + ``policy.json`` (sidecar:
 command, seed, timesteps, wall time, options, evaluation), ``curve.json`` (reward curve),
 ``checkpoint/`` (periodic and on Ctrl-C; ``resume=True`` continues from it) and ``tb/``
-(TensorBoard).
+(TensorBoard). Checkpoints and resume live in :mod:`rl.training.checkpoints`, the curve and
+its plot in :mod:`rl.training.curves`; :func:`save_checkpoint` and :func:`plot_curve` are
+importable from here too, where callers have always found them.
 """
 
 from __future__ import annotations
@@ -20,7 +22,6 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import torch as th
 from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
@@ -33,6 +34,20 @@ from rl.envs.vec_env import DroneVecEnv
 from rl.evaluation.tables import evaluate_controller
 from rl.sim.config import PAPER_SCENARIOS, EnvOptions, Scenario, ScenarioConfig
 from rl.sim.observations import local_size
+from rl.training.checkpoints import SIDECAR_FILE, resume, save_checkpoint
+from rl.training.curves import History, curve_point, new_history, plot_curve, save_history
+
+__all__ = [
+    "MIXED_VARIANT",
+    "TRAIN_SCENARIOS",
+    "TrainConfig",
+    "TrainResult",
+    "eval_scenarios",
+    "plot_curve",
+    "save_checkpoint",
+    "scenario_copies",
+    "train",
+]
 
 TRAIN_SCENARIOS = ("paper-s", "paper-m", "paper-l", "mixed")
 #: Extra variety for the mixed policy: 6 drones, 6-18 customers, 5 obstacles.
@@ -113,7 +128,7 @@ def eval_scenarios(name: str) -> list[str]:
 class _Monitor(BaseCallback):
     """Reward curve, periodic evaluation and checkpoints."""
 
-    def __init__(self, cfg: TrainConfig, out: Path, history: dict[str, list[Any]]) -> None:
+    def __init__(self, cfg: TrainConfig, out: Path, history: History) -> None:
         super().__init__()
         self.cfg = cfg
         self.out = out
@@ -141,13 +156,7 @@ class _Monitor(BaseCallback):
     def _on_rollout_end(self) -> None:
         buf = self.model.ep_info_buffer
         if buf:
-            self.history["curve"].append(
-                {
-                    "timesteps": self.num_timesteps,
-                    "episode_reward": float(np.mean([e["r"] for e in buf])),
-                    "delivered": float(np.mean([e.get("delivered", np.nan) for e in buf])),
-                }
-            )
+            self.history["curve"].append(curve_point(self.num_timesteps, buf))
             self.logger.record("rollout/delivered", self.history["curve"][-1]["delivered"])
 
 
@@ -162,22 +171,90 @@ def _evaluate(model: PPO, cfg: TrainConfig, episodes: int) -> list[dict[str, Any
     return rows
 
 
-def save_checkpoint(model: PPO, out: Path, wall_s: float | None = None) -> None:
-    """Model, VecNormalize statistics and the step count under ``out/checkpoint``."""
-    ck = out / "checkpoint"
-    ck.mkdir(parents=True, exist_ok=True)
-    model.save(ck / "model.zip")
-    env = model.get_env()
-    if isinstance(env, VecNormalize):
-        env.save(str(ck / "vecnormalize.pkl"))
-    state: dict[str, float] = {"timesteps": int(model.num_timesteps)}
-    if wall_s is not None:
-        state["wall_s"] = round(wall_s, 1)
-    (ck / "state.json").write_text(json.dumps(state))
-
-
 def _options_dict(opt: EnvOptions) -> dict[str, Any]:
     return asdict(opt)
+
+
+def _check(cfg: TrainConfig) -> None:
+    if cfg.critic not in ("central", "local"):
+        raise InputError("must be 'central' or 'local'", field="critic", id=cfg.critic)
+    if cfg.timesteps <= 0:
+        raise InputError("must be > 0", field="timesteps", id=str(cfg.timesteps))
+
+
+def _new_model(cfg: TrainConfig, env: VecNormalize, out: Path) -> PPO:
+    """A fresh PPO with the shared MAPPO/IPPO policy and ``cfg``'s hyperparameters."""
+    return PPO(
+        MappoPolicy,
+        env,
+        n_steps=cfg.n_steps,
+        batch_size=cfg.batch_size,
+        n_epochs=cfg.n_epochs,
+        learning_rate=cfg.learning_rate,
+        ent_coef=cfg.ent_coef,
+        gamma=cfg.gamma,
+        gae_lambda=cfg.gae_lambda,
+        clip_range=cfg.clip_range,
+        vf_coef=cfg.vf_coef,
+        max_grad_norm=cfg.max_grad_norm,
+        policy_kwargs={
+            "local_dim": local_size(cfg.options),
+            "n_actions": cfg.options.n_actions,
+            "critic": cfg.critic,
+            "use_mask": cfg.options.action_mask,
+            "optimizer_kwargs": {"eps": 1e-5},
+        },
+        tensorboard_log=str(out / "tb") if cfg.tensorboard else None,
+        seed=cfg.seed,
+        device="cpu",
+        verbose=cfg.verbose,
+    )
+
+
+def _learn(model: PPO, cfg: TrainConfig, out: Path, history: History) -> tuple[float, bool]:
+    """Train up to ``cfg.timesteps``; ``(wall s of this session, interrupted by Ctrl-C)``."""
+    remaining = max(0, cfg.timesteps - int(model.num_timesteps))
+    start = time.perf_counter()
+    try:
+        if remaining:
+            model.learn(
+                remaining,
+                callback=_Monitor(cfg, out, history),
+                progress_bar=cfg.progress_bar,
+                reset_num_timesteps=not cfg.resume,
+                tb_log_name=f"ppo_{cfg.critic}",
+            )
+    except KeyboardInterrupt:
+        return time.perf_counter() - start, True
+    return time.perf_counter() - start, False
+
+
+def _sidecar(
+    cfg: TrainConfig,
+    model: PPO,
+    slots: int,
+    wall: float,
+    interrupted: bool,
+    commands: list[str],
+    final: list[dict[str, Any]],
+) -> dict[str, Any]:
+    """``policy.json``: how the policy was trained, and its final evaluation."""
+    return {
+        "command": cfg.command(),
+        "commands": [*commands, cfg.command()],
+        "scenario": cfg.scenario,
+        "critic": cfg.critic,
+        "seed": cfg.seed,
+        "timesteps": int(model.num_timesteps),
+        "wall_s": round(wall, 1),
+        "interrupted": interrupted,
+        "slots": slots,
+        "options": _options_dict(cfg.options),
+        "hyperparameters": {
+            k: v for k, v in asdict(cfg).items() if k not in ("options", "out", "resume")
+        },
+        "evaluation": final,
+    }
 
 
 def train(config: TrainConfig) -> TrainResult:
@@ -189,131 +266,33 @@ def train(config: TrainConfig) -> TrainResult:
         Unknown scenario or critic, non-positive timesteps, resume without a checkpoint.
     """
     cfg = config
-    if cfg.critic not in ("central", "local"):
-        raise InputError("must be 'central' or 'local'", field="critic", id=cfg.critic)
-    if cfg.timesteps <= 0:
-        raise InputError("must be > 0", field="timesteps", id=str(cfg.timesteps))
+    _check(cfg)
     copies = scenario_copies(cfg.scenario)
     th.set_num_threads(1)
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
     venv = DroneVecEnv(copies, cfg.options, seed=cfg.seed)
-    ck = out / "checkpoint"
-    history: dict[str, list[Any]] = {"curve": [], "evaluations": []}
-    prior_wall = 0.0
-    commands: list[str] = []
     if cfg.resume:
-        if not (ck / "model.zip").exists():
-            raise InputError("no checkpoint to resume from", field="resume", id=str(ck))
-        env = VecNormalize.load(str(ck / "vecnormalize.pkl"), venv)
-        model = PPO.load(
-            ck / "model.zip", env=env, device="cpu", custom_objects={"policy_class": MappoPolicy}
-        )
-        old = out / "curve.json"
-        if old.exists():
-            history = json.loads(old.read_text())
-        state = json.loads((ck / "state.json").read_text())
-        side = out / "policy.json"
-        before = json.loads(side.read_text()) if side.exists() else {}
-        prior_wall = float(state.get("wall_s", before.get("wall_s", 0.0)))
-        commands = list(before.get("commands", [before["command"]] if "command" in before else []))
+        run = resume(out, venv)
+        env, model, history = run.env, run.model, run.history
+        prior_wall, commands = run.prior_wall_s, run.commands
     else:
         env = VecNormalize(venv, norm_obs=False, norm_reward=True, gamma=cfg.gamma)
-        model = PPO(
-            MappoPolicy,
-            env,
-            n_steps=cfg.n_steps,
-            batch_size=cfg.batch_size,
-            n_epochs=cfg.n_epochs,
-            learning_rate=cfg.learning_rate,
-            ent_coef=cfg.ent_coef,
-            gamma=cfg.gamma,
-            gae_lambda=cfg.gae_lambda,
-            clip_range=cfg.clip_range,
-            vf_coef=cfg.vf_coef,
-            max_grad_norm=cfg.max_grad_norm,
-            policy_kwargs={
-                "local_dim": local_size(cfg.options),
-                "n_actions": cfg.options.n_actions,
-                "critic": cfg.critic,
-                "use_mask": cfg.options.action_mask,
-                "optimizer_kwargs": {"eps": 1e-5},
-            },
-            tensorboard_log=str(out / "tb") if cfg.tensorboard else None,
-            seed=cfg.seed,
-            device="cpu",
-            verbose=cfg.verbose,
-        )
-    remaining = max(0, cfg.timesteps - int(model.num_timesteps))
-    start = time.perf_counter()
-    interrupted = False
-    try:
-        if remaining:
-            model.learn(
-                remaining,
-                callback=_Monitor(cfg, out, history),
-                progress_bar=cfg.progress_bar,
-                reset_num_timesteps=not cfg.resume,
-                tb_log_name=f"ppo_{cfg.critic}",
-            )
-    except KeyboardInterrupt:
-        interrupted = True
-    wall = prior_wall + time.perf_counter() - start
+        model = _new_model(cfg, env, out)
+        history, prior_wall, commands = new_history(), 0.0, []
+    session_s, interrupted = _learn(model, cfg, out, history)
+    wall = prior_wall + session_s
     save_checkpoint(model, out, wall)
-    (out / "curve.json").write_text(json.dumps(history))
+    save_history(out, history)
     final: list[dict[str, Any]] = []
     if not interrupted and cfg.final_eval_episodes > 0:
         final = _evaluate(model, cfg, cfg.final_eval_episodes)
     policy_path = out / "policy.zip"
     model.save(policy_path)
     env.save(str(out / "vecnormalize.pkl"))
-    sidecar = {
-        "command": cfg.command(),
-        "commands": [*commands, cfg.command()],
-        "scenario": cfg.scenario,
-        "critic": cfg.critic,
-        "seed": cfg.seed,
-        "timesteps": int(model.num_timesteps),
-        "wall_s": round(wall, 1),
-        "interrupted": interrupted,
-        "slots": venv.num_envs,
-        "options": _options_dict(cfg.options),
-        "hyperparameters": {
-            k: v for k, v in asdict(cfg).items() if k not in ("options", "out", "resume")
-        },
-        "evaluation": final,
-    }
-    (out / "policy.json").write_text(json.dumps(sidecar, indent=2))
+    side = _sidecar(cfg, model, venv.num_envs, wall, interrupted, commands, final)
+    (out / SIDECAR_FILE).write_text(json.dumps(side, indent=2))
     env.close()
     return TrainResult(
         out, policy_path, int(model.num_timesteps), wall, interrupted, history["evaluations"], final
     )
-
-
-def plot_curve(runs: list[str | Path], png: str | Path) -> None:
-    """Reward curve PNG (team episode return vs agent-steps) of training runs.
-
-    Each entry of ``runs`` is a run directory or a ``curve.json`` file (the shipped policies
-    keep theirs as ``rl/policies/<name>.curve.json``).
-    """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(6.5, 3.8), dpi=100)
-    for d in runs:
-        p = Path(d)
-        f = p / "curve.json" if p.is_dir() else p
-        hist = json.loads(f.read_text())
-        xs = [c["timesteps"] for c in hist["curve"]]
-        ys = [c["episode_reward"] for c in hist["curve"]]
-        label = p.name if p.is_dir() else p.name.removesuffix(".curve.json")
-        ax.plot(xs, ys, label=label)
-    ax.set_xlabel("agent-steps")
-    ax.set_ylabel("mean team episode return")
-    ax.grid(alpha=0.3)
-    ax.legend()
-    fig.tight_layout()
-    fig.savefig(png)
-    plt.close(fig)

@@ -13,7 +13,8 @@ from planner.model.errors import InputError
 from rl.agents.policy import load_policy
 from rl.sim.config import EnvOptions
 from rl.sim.observations import local_size
-from rl.training.train import TrainConfig, plot_curve, train
+from rl.training.curves import plot_curve
+from rl.training.train import TrainConfig, train
 
 
 def _cfg(out: Path, timesteps: int, **kw: object) -> TrainConfig:
