@@ -25,8 +25,8 @@ demo: setup
 	@echo "wrote out/paper-m.solution.json and out/paper-m.png"
 
 lint: setup
-	$(BIN)/ruff format --check planner rl tests benchmarks
-	$(BIN)/ruff check planner rl tests benchmarks
+	$(BIN)/ruff format --check planner rl tests benchmarks tools
+	$(BIN)/ruff check planner rl tests benchmarks tools
 	$(BIN)/lint-imports
 
 typecheck: setup
