@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from typing import Any
 
 import numpy as np
 
@@ -52,12 +53,24 @@ class Actions:
         return dict(zip(agents, self.lists[self.i], strict=False))
 
 
+def _simple_spread() -> Any:
+    """mpe2's simple_spread module under either name: mpe2 >= 1.2 renamed ``simple_spread_v3``
+    to ``simple_spread_v4`` (same scenario and dynamics), older releases have only v3."""
+    import importlib
+
+    for name in ("simple_spread_v4", "simple_spread_v3"):
+        try:
+            return importlib.import_module(f"mpe2.{name}")
+        except ImportError:
+            continue
+    return None
+
+
 def bench_mpe2(seconds: float) -> float | None:
-    try:
-        from mpe2 import simple_spread_v3
-    except ImportError:
+    spread = _simple_spread()
+    if spread is None:
         return None
-    env = simple_spread_v3.parallel_env(N=3, max_cycles=25)
+    env = spread.parallel_env(N=3, max_cycles=25)
     env.reset(seed=0)
     actions = Actions(5, 3)
     steps, t0 = 0, time.perf_counter()

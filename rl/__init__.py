@@ -3,8 +3,8 @@
 ``import rl`` stays light (numpy, gymnasium): the environment classes and
 :func:`fly_stop` (really :func:`rl.bridge.fly_stop.fly_stop`, signature and all) load on
 first use (module ``__getattr__``), so that the ``planner`` CLI starts fast; torch and
-stable-baselines3 are imported only by :mod:`rl.training.train`, :mod:`rl.agents.policy` and
-:func:`load_policy`.
+stable-baselines3 are imported only by :mod:`rl.training` (``train``, ``checkpoints``),
+:mod:`rl.agents.policy` and :func:`load_policy`.
 """
 
 from __future__ import annotations

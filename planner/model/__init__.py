@@ -7,7 +7,9 @@ input), ``validation`` (reachability: every customer within drone range, checked
 because ``planner place`` reads instances without parking points), ``geometry``
 (obstacle-aware flight distances and paths), ``assignment`` (which parking point serves
 each customer: a model rule, because validation needs it to reject unreachable
-customers) and ``tolerances`` (every numeric tolerance of the model, in one place).
+customers), ``lpt`` (the longest-processing-time assignment of jobs to drones, shared
+with the RL stage's scripted controller) and ``tolerances`` (every numeric tolerance of
+the model, in one place).
 
 May import: nothing else of :mod:`planner`, and nothing of :mod:`rl`.
 """
