@@ -17,6 +17,7 @@ importable from here too, where callers have always found them.
 from __future__ import annotations
 
 import json
+import sys
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -36,6 +37,7 @@ from rl.sim.config import PAPER_SCENARIOS, EnvOptions, Scenario, ScenarioConfig
 from rl.sim.observations import local_size
 from rl.training.checkpoints import SIDECAR_FILE, resume, save_checkpoint
 from rl.training.curves import History, curve_point, new_history, plot_curve, save_history
+from rl.training.display import TrainDisplay
 
 __all__ = [
     "MIXED_VARIANT",
@@ -135,6 +137,7 @@ class _Monitor(BaseCallback):
         self.history = history
         self._next_eval = cfg.eval_every
         self._next_ckpt = cfg.checkpoint_every
+        self.display: TrainDisplay | None = None
 
     def _on_step(self) -> bool:
         n = self.num_timesteps
@@ -158,6 +161,19 @@ class _Monitor(BaseCallback):
         if buf:
             self.history["curve"].append(curve_point(self.num_timesteps, buf))
             self.logger.record("rollout/delivered", self.history["curve"][-1]["delivered"])
+            if self.display is not None:
+                self.display.latest_return = self.history["curve"][-1]["episode_reward"]
+        if self.display is not None:
+            self.display.update(self.num_timesteps)
+
+    def _on_training_start(self) -> None:
+        if self.cfg.progress_bar and sys.stderr.isatty():
+            self.display = TrainDisplay(self.cfg.timesteps, self.num_timesteps)
+
+    def _on_training_end(self) -> None:
+        if self.display is not None:
+            self.display.close(self.num_timesteps)
+            self.display = None
 
 
 def _evaluate(model: PPO, cfg: TrainConfig, episodes: int) -> list[dict[str, Any]]:
@@ -220,7 +236,7 @@ def _learn(model: PPO, cfg: TrainConfig, out: Path, history: History) -> tuple[f
             model.learn(
                 remaining,
                 callback=_Monitor(cfg, out, history),
-                progress_bar=cfg.progress_bar,
+                progress_bar=False,  # our own display: steps, agent-steps/s, latest return
                 reset_num_timesteps=not cfg.resume,
                 tb_log_name=f"ppo_{cfg.critic}",
             )
