@@ -188,10 +188,12 @@ def evaluate(
 def _register_other_commands() -> None:
     """Commands kept in their own modules: instance files, RL training/evaluation, and
     comparison reports (registered after ``solve`` and ``evaluate``, in this order)."""
+    import planner.cli.bound
     import planner.cli.compare
-    import planner.cli.instance_commands
+    import planner.cli.instance_commands  # its commands register on import
     import rl.commands
 
+    planner.cli.bound.register(app)
     rl.commands.register(app)
     planner.cli.compare.register(app)
 
