@@ -16,6 +16,9 @@ $(STAMP): pyproject.toml
 	# torch first: a bare torch requirement would otherwise pull a multi-GB CUDA build.
 	$(BIN)/python -m pip install --quiet "$(TORCH_SPEC)"
 	$(BIN)/python -m pip install --quiet -e ".[dev]"
+	# numba compiles the simulator's kernels once into its on-disk cache, here at install
+	# time, so that no solve spends its time limit compiling.
+	$(BIN)/python -c "import rl; rl.warm_up()"
 	@rm -f $(VENV)/.stamp-*
 	@touch $@
 

@@ -24,7 +24,7 @@ def default_policy_path(scenario: str, critic: str = "central") -> Path | None:
     Central critic: ``paper-s`` for paper-s, ``mixed`` otherwise. Local critic (IPPO):
     ``<that>-ippo`` when shipped, else ``paper-s-ippo``.
     """
-    from rl.agents.policy import POLICY_DIR
+    from rl.agents.files import POLICY_DIR
 
     base = "paper-s" if scenario == "paper-s" else "mixed"
     if critic == "central":

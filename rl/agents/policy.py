@@ -22,10 +22,9 @@ from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from stable_baselines3.common.type_aliases import PyTorchObs
 from torch import nn
 
+from rl.agents.files import policy_path
 from rl.sim.config import EnvOptions, RewardConfig
 
-POLICY_DIR = Path(__file__).resolve().parents[1] / "policies"
-DEFAULT_POLICIES = ("mixed", "paper-s")
 _NEG = -1e8
 
 
@@ -231,21 +230,8 @@ def load_policy(path: str | Path | None = None) -> SharedPolicy:
     """
     from stable_baselines3 import PPO
 
-    from planner.model.errors import InputError
-
     th.set_num_threads(1)
-    if path is None:
-        cands = [POLICY_DIR / f"{n}.zip" for n in DEFAULT_POLICIES]
-        found = [c for c in cands if c.exists()]
-        if not found:
-            raise InputError("no shipped policy found", field="policy", id=str(POLICY_DIR))
-        p = found[0]
-    else:
-        p = Path(path)
-        if p.is_dir():
-            p = p / "policy.zip"
-        if not p.exists():
-            raise InputError("policy file does not exist", field="policy", id=str(p))
+    p = policy_path(path)
     # The zip names the policy class by its module path at training time; pass it
     # directly so that a moved module does not break loading the shipped files.
     model = PPO.load(str(p), device="cpu", custom_objects={"policy_class": MappoPolicy})

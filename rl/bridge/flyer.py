@@ -16,6 +16,8 @@ from typing import TYPE_CHECKING
 from planner.model.errors import InputError
 from planner.model.instance import Instance
 from rl import warm_up as _warm_up
+from rl.agents.files import policy_path
+from rl.agents.numpy_actor import load_actor
 from rl.bridge.fly_stop import ActingPolicy, FlownSortie, fly_stop
 
 if TYPE_CHECKING:
@@ -76,9 +78,15 @@ def load_flyer(policy: object = None) -> PolicyFlyer:
     if isinstance(policy, ActingPolicy):
         return PolicyFlyer(policy)
     if policy is None or isinstance(policy, str | os.PathLike):
+        path = policy_path(None if policy is None else str(policy))
+        # The exported numpy actor flies the same actions (tested) without the two
+        # seconds that importing torch and stable-baselines3 takes.
+        actor = load_actor(path)
+        if actor is not None:
+            return PolicyFlyer(actor)
         from rl.agents.policy import load_policy
 
-        return PolicyFlyer(load_policy(None if policy is None else str(policy)))
+        return PolicyFlyer(load_policy(path))
     raise InputError(
         f"expected a policy path or a policy object, got {type(policy).__name__}", field="policy"
     )

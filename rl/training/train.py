@@ -29,6 +29,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import VecNormalize
 
 from planner.model.errors import InputError
+from rl.agents.numpy_actor import export_actor
 from rl.agents.policy import MappoPolicy, SharedPolicy
 from rl.agents.scripted import PolicyController
 from rl.envs.vec_env import DroneVecEnv
@@ -305,6 +306,9 @@ def train(config: TrainConfig) -> TrainResult:
         final = _evaluate(model, cfg, cfg.final_eval_episodes)
     policy_path = out / "policy.zip"
     model.save(policy_path)
+    # the torch-free actor the hybrid planner flies with (rl.agents.numpy_actor)
+    assert isinstance(model.policy, MappoPolicy)
+    export_actor(SharedPolicy(model.policy, cfg.options), policy_path)
     env.save(str(out / "vecnormalize.pkl"))
     side = _sidecar(cfg, model, venv.num_envs, wall, interrupted, commands, final)
     (out / SIDECAR_FILE).write_text(json.dumps(side, indent=2))

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import json
 
-from rl.agents.policy import POLICY_DIR, load_policy
+from rl.agents.files import POLICY_DIR
+from rl.agents.policy import load_policy
 from rl.agents.scripted import PolicyController
 from rl.evaluation.tables import evaluate_controller
 from rl.sim.config import ScenarioConfig

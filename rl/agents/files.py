@@ -1,0 +1,37 @@
+"""Where trained policies live, without importing torch: the shipped ones and user paths.
+
+A policy is ``NAME.zip`` (stable-baselines3) with its ``NAME.json`` sidecar and, when
+exported, ``NAME.actor.npz`` (:mod:`rl.agents.numpy_actor`).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from planner.model.errors import InputError
+
+POLICY_DIR = Path(__file__).resolve().parents[1] / "policies"
+#: The default shipped policy: the first of these that exists.
+DEFAULT_POLICIES = ("mixed", "paper-s")
+
+
+def policy_path(path: str | Path | None = None) -> Path:
+    """The ``.zip`` of ``path`` (a file, or a run directory holding ``policy.zip``); the
+    default shipped policy when ``path`` is None.
+
+    Raises
+    ------
+    planner.model.errors.InputError
+        When no such policy exists.
+    """
+    if path is None:
+        found = [c for c in (POLICY_DIR / f"{n}.zip" for n in DEFAULT_POLICIES) if c.exists()]
+        if not found:
+            raise InputError("no shipped policy found", field="policy", id=str(POLICY_DIR))
+        return found[0]
+    p = Path(path)
+    if p.is_dir():
+        p = p / "policy.zip"
+    if not p.exists():
+        raise InputError("policy file does not exist", field="policy", id=str(p))
+    return p

@@ -1,0 +1,122 @@
+"""The shared actor without torch: the same forward pass in numpy, for fast start-up.
+
+Importing torch and stable-baselines3 costs about two seconds, more than a short solve
+has: the hybrid planner under ``--time-limit 2`` would spend its whole budget loading.
+The actor is small (LayerNorm, two tanh layers, a linear head, the action mask), so its
+weights are exported once next to the policy (``<name>.actor.npz``, written by
+:func:`export_actor` at the end of training and for every shipped policy) and evaluated
+here in float32, in the order torch does it. ``tests/rl/agents/test_numpy_actor.py``
+checks that it picks the same actions as the torch policy on recorded observations.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from rl.sim.config import EnvOptions, RewardConfig
+
+if TYPE_CHECKING:
+    from rl.agents.policy import SharedPolicy
+
+#: Masked logits, as in :mod:`rl.agents.policy`.
+_NEG = np.float32(-1e8)
+_KEYS = ("ln_w", "ln_b", "w1", "b1", "w2", "b2", "wa", "ba")
+
+
+def actor_file(policy_zip: str | Path) -> Path:
+    """Where the exported actor of ``policy_zip`` lives (``x.zip`` -> ``x.actor.npz``)."""
+    p = Path(policy_zip)
+    return p.with_name(p.stem + ".actor.npz")
+
+
+class NumpyActor:
+    """A shared policy for inference: ``act(obs_batch) -> actions``, no torch needed.
+
+    Same interface as :class:`rl.agents.policy.SharedPolicy` (``options``, ``meta``,
+    ``local_dim``, ``seed``, ``act``).
+    """
+
+    def __init__(self, weights: dict[str, np.ndarray], meta: dict[str, Any]) -> None:
+        self._w = {k: np.asarray(weights[k], dtype=np.float32) for k in _KEYS}
+        self.local_dim = int(weights["local_dim"])
+        self.n_actions = int(weights["n_actions"])
+        self.use_mask = bool(weights["use_mask"])
+        self.meta = meta
+        self.options = _options(meta)
+        self._rng = np.random.default_rng(0)
+
+    def seed(self, seed: int) -> None:
+        """Seed the sampler used by ``act(..., deterministic=False)``."""
+        self._rng = np.random.default_rng(seed)
+
+    def logits(self, obs_batch: np.ndarray) -> np.ndarray:
+        """Masked action logits of ``(B, >= local_dim)`` observations."""
+        w = self._w
+        x = np.asarray(obs_batch, dtype=np.float32).reshape(len(obs_batch), -1)
+        x = x[:, : self.local_dim]
+        mean = x.mean(axis=1, keepdims=True)
+        var = ((x - mean) ** 2).mean(axis=1, keepdims=True)
+        h = (x - mean) / np.sqrt(var + np.float32(1e-5)) * w["ln_w"] + w["ln_b"]
+        h = np.tanh(h @ w["w1"].T + w["b1"])
+        h = np.tanh(h @ w["w2"].T + w["b2"])
+        logits = h @ w["wa"].T + w["ba"]
+        if self.use_mask:
+            mask = x[:, self.local_dim - self.n_actions : self.local_dim] > 0.5
+            logits = np.where(mask, logits, _NEG)
+        return logits
+
+    def act(self, obs_batch: np.ndarray, deterministic: bool = True) -> np.ndarray:
+        """One action per row: arg-max, or sampled (as SharedPolicy samples)."""
+        logits = self.logits(obs_batch)
+        if deterministic:
+            return logits.argmax(axis=1)
+        p = np.exp(logits - logits.max(axis=1, keepdims=True))
+        p /= p.sum(axis=1, keepdims=True)
+        u = self._rng.random((len(p), 1))
+        return np.minimum((p.cumsum(axis=1) < u).sum(axis=1), p.shape[1] - 1)
+
+
+def load_actor(policy_zip: str | Path) -> NumpyActor | None:
+    """The exported actor of ``policy_zip`` with its sidecar, or None when none was exported."""
+    path = actor_file(policy_zip)
+    if not path.exists():
+        return None
+    with np.load(path) as data:
+        weights = {k: data[k] for k in data.files}
+    side = Path(policy_zip).with_suffix(".json")
+    meta: dict[str, Any] = json.loads(side.read_text()) if side.exists() else {}
+    return NumpyActor(weights, meta)
+
+
+def export_actor(policy: SharedPolicy, policy_zip: str | Path) -> Path:
+    """Write ``policy``'s actor weights next to ``policy_zip``; returns the file."""
+    net = policy.policy
+    mlp: Any = net.mlp_extractor.policy_net
+    arrays: dict[str, Any] = {
+        "ln_w": mlp[0].weight, "ln_b": mlp[0].bias, "w1": mlp[1].weight, "b1": mlp[1].bias,
+        "w2": mlp[3].weight, "b2": mlp[3].bias, "wa": net.action_net.weight,
+        "ba": net.action_net.bias,
+    }  # fmt: skip
+    out: dict[str, Any] = {
+        k: v.detach().cpu().numpy().astype(np.float32) for k, v in arrays.items()
+    }
+    out |= {
+        "local_dim": np.int64(net.local_dim),
+        "n_actions": np.int64(net.n_actions),
+        "use_mask": np.bool_(net.use_mask),
+    }
+    target = actor_file(policy_zip)
+    np.savez(target, **out)
+    return target
+
+
+def _options(meta: dict[str, Any]) -> EnvOptions:
+    if "options" not in meta:
+        return EnvOptions()
+    data = dict(meta["options"])
+    reward = RewardConfig(**data.pop("reward", {}))
+    return EnvOptions(**data, reward=reward)
