@@ -13,7 +13,6 @@ floating point so the returned plan is the true optimum (``docs/mip.md``).
 from __future__ import annotations
 
 import math
-import threading
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -24,22 +23,20 @@ from ortools.sat.python import cp_model
 from planner.model.instance import Instance
 from planner.planning.plan_data import PlanData, build_solution, plan_data
 from planner.planning.scheduling import Queues, schedule_times
-from planner.solvers.budget import Budget, stop_requested
+from planner.solvers.budget import Budget
 from planner.solvers.greedy import GreedyParams, solve_greedy
 from planner.solvers.mip.bound import relaxation_bound
 from planner.solvers.mip.candidates import Candidates, Plan, build_candidates, plan_score
+from planner.solvers.mip.cpsat import make_solver, solve_stoppable
 from planner.solvers.mip.model import MipModel
 from planner.solvers.params import above, at_least, parse_params
 from planner.solvers.progress import report as report_progress
-from planner.solvers.progress import tracked as progress_tracked
 from planner.solvers.result import SolveResult, make_result
 
 #: Default CP-SAT workers: the project's machines have two cores.
 WORKERS = 2
 #: Most near-optimal plans re-timed in floating point by the polish step.
 POLISH_CAP = 200
-#: Deterministic-time cap of presolve probing.
-PROBING_DTIME = 0.05
 #: Seconds below which no further CP-SAT solve is started.
 MIN_SOLVE_S = 0.05
 
@@ -220,8 +217,8 @@ class _Run:
         for _round in range(5):
             if self.budget.left() <= MIN_SOLVE_S:
                 return True
-            solver = _solver(self.budget.left(), self.seed, self.opts.workers, self.opts.log)
-            status = _solve_stoppable(solver, model)
+            solver = make_solver(self.budget.left(), self.seed, self.opts.workers, self.opts.log)
+            status = solve_stoppable(solver, model)
             info["cp_status"] = solver.status_name(status)
             if status == cp_model.INFEASIBLE:
                 # model is a relaxation of the remaining plans: nothing better exists
@@ -253,69 +250,9 @@ class _Run:
         return False
 
 
-def _solve_stoppable(solver: cp_model.CpSolver, model: MipModel) -> Any:
-    """``solver.solve(model)``, stopped early when a stop is requested (Ctrl-C).
-
-    CP-SAT only looks at its own time limit, so a watcher thread polls the stop request
-    and calls ``stop_search``. While a progress display is tracking the solve, a solution
-    callback also reports each improving CP-SAT solution (only then: the callback is
-    the one thing that could change how CP-SAT runs, and plain solves stay as they were).
-    """
-    finished = threading.Event()
-
-    def watch() -> None:
-        while not finished.wait(0.05):
-            if stop_requested():
-                solver.stop_search()
-                return
-
-    watcher = threading.Thread(target=watch, name="mip-stop-watch", daemon=True)
-    watcher.start()
-    try:
-        if progress_tracked():
-            return solver.solve(model.model, _Reporter(model))
-        return solver.solve(model.model)
-    finally:
-        finished.set()
-        watcher.join()
-
-
-class _Reporter(cp_model.CpSolverSolutionCallback):
-    """Reports CP-SAT's improving solutions (as scores) to the progress display."""
-
-    def __init__(self, model: MipModel) -> None:
-        super().__init__()
-        self.model = model
-        self.count = 0
-
-    def on_solution_callback(self) -> None:
-        self.count += 1
-        report_progress(
-            incumbent=self.model.score_of(self.objective_value) - self.model.eps,
-            bound=self.model.score_of(self.best_objective_bound) + self.model.eps,
-            iterations=self.count,
-            phase="CP-SAT",
-        )
-
-
 def _key(routes: tuple[tuple[int, ...], ...]) -> tuple[Any, ...]:
     """Deterministic tie-break between plans of equal score (smaller routes first)."""
     return tuple(tuple(-p for p in r) for r in routes)
-
-
-def _solver(limit: float, seed: int, workers: int, log: bool) -> cp_model.CpSolver:
-    solver = cp_model.CpSolver()
-    solver.parameters.max_time_in_seconds = max(0.01, limit)
-    solver.parameters.random_seed = seed
-    solver.parameters.num_workers = workers
-    solver.parameters.log_search_progress = log
-    # Probing with huge time domains can creep for seconds on tiny models.
-    solver.parameters.presolve_probing_deterministic_time_limit = PROBING_DTIME
-    solver.parameters.cp_model_probing_level = 0
-    # One graph_dec_lns task was seen to run 38.7 s of an 8.3 s limit on paper-m (CP-SAT's
-    # task timing log, 2026-12-12; 3 of ~25 runs overran so): leave that subsolver out.
-    solver.parameters.ignore_subsolvers.append("graph_dec_lns")
-    return solver
 
 
 def _greedy_plan(data: PlanData, cands: Candidates, greedy: SolveResult) -> Plan | None:

@@ -54,3 +54,23 @@ def test_a_stop_request_spends_every_budget() -> None:
     finally:
         clear_stop()
     assert not Budget(1.0).done()
+
+
+def test_a_stop_request_interrupts_a_running_cp_sat_solve() -> None:
+    """CP-SAT watches only its own time limit; the stop request reaches it through the
+    watcher thread (paper-m is not proved within minutes, so only the stop ends it)."""
+    import threading
+
+    inst = load_instance(ROOT / "instances" / "paper-m.json")
+    clear_stop()
+    timer = threading.Timer(2.0, request_stop)
+    timer.start()
+    try:
+        with tracking("mip") as progress:
+            result = solve(inst, "mip", time_limit=600, params={"workers": 1})
+    finally:
+        timer.cancel()
+        clear_stop()
+    assert result.evaluation.feasible and result.status.value == "FEASIBLE"
+    assert result.runtime_s < 300  # ended by the request, far before its 600 s limit
+    assert progress.incumbent is not None and progress.bound is not None
