@@ -254,8 +254,12 @@ def _run_drones(
     for i in queue:
         s = solution.sorties[i]
         start = clocks.get(s.drone, arrive)
-        delivered_at = start + h + flights[i] / 2.0
-        end = start + h + flights[i]
+        # A sortie to an unknown customer with no stated flight has no flight time; it is
+        # already a violation, and timing it as handling only keeps every later time (and
+        # the score of the broken plan) finite instead of NaN.
+        flight = 0.0 if math.isnan(flights[i]) else flights[i]
+        delivered_at = start + h + flight / 2.0
+        end = start + h + flight
         clocks[s.drone] = end
         timings.append(SortieTiming(i, start, delivered_at, end, flights[i]))
     return max([arrive, *clocks.values()])

@@ -162,3 +162,17 @@ def test_infeasible_plan_is_still_scored(line):
     assert not ev.feasible
     assert ev.served == 1
     assert_allclose(ev.total_reward, 10 * (1 - 5 / 100))
+
+
+def test_unknown_customer_without_flight_keeps_the_score_finite() -> None:
+    """The sortie is a violation; it is timed as handling only, so nothing becomes NaN."""
+    import math
+
+    inst = line_instance()
+    sol = plan(S("t0", 0, "p0", "ghost"), S("t0", 0, "p0", "c0"), S("t0", 0, "p1", "c2"))
+    ev = evaluate(inst, sol)
+    assert not ev.feasible and "unknown_customer" in [v.code for v in ev.violations]
+    assert math.isfinite(ev.score) and math.isfinite(ev.mean_delivery_min)
+    # c0 waits for the ghost's handling minute: delivered at 3 (drive) + 1 + 1 (handling x2)
+    # + 1 (half its 2-minute round trip)
+    assert abs(ev.delivery_min["c0"] - 6.0) < 1e-12
