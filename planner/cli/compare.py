@@ -45,7 +45,7 @@ def register(app: typer.Typer) -> None:
         """
         from rich.console import Console
 
-        from planner.comparison.runner import compare
+        from planner.comparison.runner import JobsLost, compare
         from planner.comparison.statistics import fmt, fmt_stat, summarize
 
         try:
@@ -73,6 +73,9 @@ def register(app: typer.Typer) -> None:
         except InputError as err:
             print(f"error: {err}", file=sys.stderr)
             raise typer.Exit(2) from None
+        except JobsLost as err:
+            print(f"error: {err}", file=sys.stderr)
+            raise typer.Exit(1) from None
         console = Console()
         for s in summarize(result.rows):
             best = s.best_method or "—"

@@ -74,10 +74,6 @@ def run_job(job: Job) -> dict[str, Any]:
     from planner.io.json_io import save_solution
     from planner.solvers import solve
 
-    if job.limit_threads and job.method == "hybrid":
-        import torch  # imported here, in the worker, only when the method needs it
-
-        torch.set_num_threads(1)
     name = Path(job.instance_file).stem
     try:
         instance = _instance(job.instance_file, job.sha256)

@@ -22,7 +22,7 @@ from planner.comparison.rows import Key, RowLog, csv_text, read_rows, row_key
 from planner.io.files import write_json_atomic, write_text_atomic
 
 #: Methods a comparison runs when none are named.
-DEFAULT_METHODS = ("greedy", "heuristic", "mip", "mcts", "hybrid")
+DEFAULT_METHODS = ("greedy", "heuristic", "mip", "mcts", "hybrid", "ortools")
 
 
 def compare(
@@ -156,9 +156,26 @@ def _run_jobs(
                 log.append(row)
                 fresh.add(row_key(row))
                 advance(f"{row['instance']} {row['method']} s{row['seed']}")
+    except Exception as err:
+        # Each job catches its own errors (they become error rows), so this is the pool
+        # itself failing: a lost Ray worker or node. Every finished row is already on
+        # disk, so the same command resumes with the jobs that are missing.
+        raise JobsLost(len(fresh), len(todo), csv_path, err) from err
     finally:
         log.close()
     return len(fresh)
+
+
+class JobsLost(RuntimeError):
+    """The worker pool failed part-way (e.g. a Ray worker died); finished rows are kept."""
+
+    def __init__(self, finished: int, total: int, csv_path: Path, cause: BaseException) -> None:
+        self.finished, self.total, self.csv_path = finished, total, csv_path
+        super().__init__(
+            f"the worker pool failed after {finished} of {total} jobs "
+            f"({type(cause).__name__}: {cause}); the finished rows are in {csv_path}: "
+            "rerun the same command to compute the rest"
+        )
 
 
 class _progress:

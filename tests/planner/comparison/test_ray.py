@@ -41,3 +41,51 @@ def test_local_ray_rows_equal_in_process_rows(tmp_path: Path) -> None:
     assert distributed.computed == local.computed == 8
     assert all(r.get("error") in (None, "") for r in distributed.rows), distributed.rows
     assert _plan_fields(distributed.rows) == _plan_fields(local.rows)
+
+
+def test_a_lost_ray_worker_keeps_the_finished_rows_and_a_rerun_resumes(tmp_path: Path) -> None:
+    """Kill one Ray worker once a row is on disk: compare raises JobsLost naming what
+    finished; the same call again computes only the jobs that are missing."""
+    pytest.importorskip("ray")
+    import os
+    import signal
+    import subprocess
+    import threading
+    import time
+
+    import ray
+
+    from planner.comparison.runner import JobsLost
+
+    out = tmp_path / "cmp"
+    instances = [str(ROOT / "instances" / "paper-m.json")]
+    kwargs: dict[str, Any] = dict(
+        methods=["heuristic"], time_limit=3.0, seeds=6, progress=False, report=False
+    )
+
+    def kill_one_worker_after_the_first_row() -> None:
+        csv = out / "results.csv"
+        end = time.monotonic() + 120
+        while time.monotonic() < end:
+            if csv.exists() and len(csv.read_text().splitlines()) >= 2:
+                pids = subprocess.run(
+                    ["pgrep", "-f", "ray::PoolActor"], capture_output=True, text=True
+                ).stdout.split()
+                if pids:
+                    os.kill(int(pids[0]), signal.SIGKILL)
+                    return
+            time.sleep(0.2)
+
+    killer = threading.Thread(target=kill_one_worker_after_the_first_row, daemon=True)
+    killer.start()
+    try:
+        with pytest.raises(JobsLost) as lost:
+            compare(instances, out_dir=out, ray_address="local", workers=2, **kwargs)
+    finally:
+        ray.shutdown()
+        killer.join(timeout=5)
+    finished = lost.value.finished
+    assert 1 <= finished < 6
+    again = compare(instances, out_dir=out, workers=1, **kwargs)
+    assert again.reused == finished and again.computed == 6 - finished
+    assert len(again.rows) == 6 and all(not r.get("error") for r in again.rows)
