@@ -15,6 +15,12 @@ Solvers live in :data:`planner.solvers.SOLVERS`; scores come only from
 
 from __future__ import annotations
 
+import time
+
+#: When ``planner`` was first imported: ``planner solve`` counts its time limit from here,
+#: so that start-up is part of it (the interpreter's own start, ~0.03 s, is not).
+IMPORTED_AT = time.perf_counter()
+
 from typing import Any
 
 from planner.evaluation.evaluator import Evaluation, evaluate

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import sys
+import time
 from dataclasses import replace
 from pathlib import Path
 from typing import Annotated, Any
@@ -71,6 +72,23 @@ def parse_param_items(items: list[str]) -> dict[str, Any]:
     return params
 
 
+#: Seconds kept back from the solver for writing the solution file and printing.
+WRITE_RESERVE_S = 0.1
+#: ... and for a route picture (importing matplotlib and drawing: ~1.6 s on paper-l).
+PLOT_RESERVE_S = 1.6
+
+
+def _solver_seconds(time_limit: float, plotting: bool) -> float:
+    """What the solver may spend of ``--time-limit``: the limit is for the whole process,
+    so start-up (imports, reading the instance) and what comes after (writing, plotting)
+    are taken off. Measured in benchmarks/bench_time_limits.py."""
+    import planner
+
+    spent = time.perf_counter() - planner.IMPORTED_AT
+    reserve = WRITE_RESERVE_S + (PLOT_RESERVE_S if plotting else 0.0)
+    return max(0.05, time_limit - spent - reserve)
+
+
 @_command(cls=_SolveCommand)
 def solve(
     instance: Annotated[Path, typer.Argument(help="Instance JSON file.")],
@@ -122,8 +140,11 @@ def solve(
     if cls is not None:
         parse_params(cls, params, method)
     inst = load_instance(instance)
+    if not time_limit > 0:
+        raise InputError(f"must be > 0, got {time_limit}", field="time_limit")
+    solver_s = _solver_seconds(time_limit, plot is not None)
     with stop_on_interrupt() as interrupt, live_status(method, not quiet):
-        result = run_solve(inst, method, time_limit=time_limit, seed=seed, params=params)
+        result = run_solve(inst, method, time_limit=solver_s, seed=seed, params=params)
     # No wall-clock time in the file: the same seed must give a byte-identical solution.
     extra: dict[str, Any] = {
         "status": result.status.value,

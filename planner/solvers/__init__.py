@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import importlib
 import importlib.util
+import time
 from collections.abc import Mapping
 from typing import Any, NamedTuple, Protocol
 
@@ -43,6 +44,7 @@ BUILTIN: dict[str, Entry] = {
     "heuristic": Entry("planner.solvers.heuristic", "solve_heuristic", "HeuristicParams"),
     "mcts": Entry("planner.solvers.mcts", "solve_mcts", "MctsParams"),
     "hybrid": Entry("planner.solvers.hybrid.solver", "solve_hybrid", "HybridParams"),
+    "ortools": Entry("planner.solvers.ortools", "solve_ortools", "OrtoolsParams"),
 }
 
 
@@ -50,14 +52,21 @@ def _lazy(entry: Entry) -> Solver:
     def solver(
         instance: Instance, *, time_limit: float, seed: int, params: Mapping[str, Any]
     ) -> SolveResult:
+        started = time.perf_counter()
         fn = getattr(importlib.import_module(entry.module), entry.function)
-        result: SolveResult = fn(instance, time_limit=time_limit, seed=seed, params=params)
+        # The first use imports the solver's module (OR-Tools, numba, ...): that time is
+        # part of the time limit, so the solver gets what is left.
+        left = max(MIN_TIME_LIMIT_S, time_limit - (time.perf_counter() - started))
+        result: SolveResult = fn(instance, time_limit=left, seed=seed, params=params)
         return result
 
     solver.__name__ = entry.function
     solver.__doc__ = f"Lazy entry for :func:`{entry.module}.{entry.function}`."
     return solver
 
+
+#: The least a solver is handed after the time its import took (seconds).
+MIN_TIME_LIMIT_S = 0.05
 
 SOLVERS: dict[str, Solver] = {method: _lazy(entry) for method, entry in BUILTIN.items()}
 

@@ -43,6 +43,10 @@ from planner.routing.tree import TreeOptions, TreeSearch
 from planner.solvers.budget import Budget
 from planner.solvers.greedy import GreedyParams, solve_greedy
 from planner.solvers.heuristic import SEARCH_SHARE, IlsStats, iterated_local_search, routes_of
+
+# At module level, so that importing OR-Tools counts as the solver's import (the registry
+# takes that off the time limit), not as time inside the search.
+from planner.solvers.mip.solver import MipParams, solve_mip
 from planner.solvers.params import at_least, between, parse_params
 from planner.solvers.progress import report as report_progress
 from planner.solvers.result import SolveResult, make_result
@@ -251,12 +255,8 @@ def _start(
 def _try_mip(
     instance: Instance, data: PlanData, opts: MctsParams, time_limit: float
 ) -> tuple[float, Routes, SolveResult] | None:
-    """The MIP's plan on small instances, when ``planner.solvers.mip.solver`` exists (else None)."""
+    """The MIP's plan on small instances (None on larger ones and with an iteration budget)."""
     if opts.max_iterations is not None or data.n_parking > opts.mip_max_parking:
-        return None
-    try:
-        from planner.solvers.mip.solver import MipParams, solve_mip
-    except ImportError:
         return None
     limit = max(0.5, opts.mip_share * time_limit)
     result = solve_mip(instance, time_limit=limit, seed=0, params=MipParams())

@@ -9,6 +9,7 @@ import numpy as np
 from planner.evaluation.objective import is_balanced, weighted_score
 from planner.planning.plan_data import PlanData
 from planner.planning.scheduling import Queues, StopSchedule, candidate_schedules, make_schedule
+from planner.solvers.budget import Budget
 
 
 @dataclass(frozen=True)
@@ -37,12 +38,24 @@ class Plan:
         return {(v, p): cands.of(v, p)[i].queues for (v, p), i in self.choice.items()}
 
 
-def build_candidates(data: PlanData, *, same_duration: bool | None = None) -> Candidates:
+class CandidatesUnfinished(Exception):
+    """The budget ran out before every stop's candidates were built."""
+
+
+def build_candidates(
+    data: PlanData, *, same_duration: bool | None = None, budget: Budget | None = None
+) -> Candidates:
     """Exact candidate schedules of every stop for every drone count in the fleet.
 
     ``same_duration`` (default: whenever a time balance binds two or more trucks) keeps
     one best schedule per distinct duration instead of the Pareto set only, because a
     longer stop may be what lets a short route meet the balance.
+
+    Raises
+    ------
+    CandidatesUnfinished
+        When ``budget`` runs out between two stops (large stops take a while: seconds
+        on paper-m), so that the MIP keeps its time limit.
     """
     inst = data.instance
     w = inst.objective
@@ -65,6 +78,8 @@ def build_candidates(data: PlanData, *, same_duration: bool | None = None) -> Ca
     for d in sorted(set(drones)):
         trucks = [v for v in range(data.n_trucks) if drones[v] == d]
         for p, stop in enumerate(data.stops):
+            if budget is not None and budget.done():
+                raise CandidatesUnfinished
             lo = float(min(data.from_start[v, p] for v in trucks))
             cs, ok = candidate_schedules(
                 stop.flight_min,

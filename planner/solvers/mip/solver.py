@@ -26,7 +26,13 @@ from planner.planning.scheduling import Queues, schedule_times
 from planner.solvers.budget import Budget
 from planner.solvers.greedy import GreedyParams, solve_greedy
 from planner.solvers.mip.bound import relaxation_bound
-from planner.solvers.mip.candidates import Candidates, Plan, build_candidates, plan_score
+from planner.solvers.mip.candidates import (
+    Candidates,
+    CandidatesUnfinished,
+    Plan,
+    build_candidates,
+    plan_score,
+)
 from planner.solvers.mip.cpsat import make_solver, solve_stoppable
 from planner.solvers.mip.model import MipModel
 from planner.solvers.params import above, at_least, parse_params
@@ -111,7 +117,9 @@ def solve_mip(
     run = _Run(data, seed, opts, budget)
     info: dict[str, Any] = {}
     relax = run.solve_phases(greedy, info)
-    bound = relax if run.cp_bound is None else min(relax, run.cp_bound)
+    bound: float | None = relax if run.cp_bound is None else min(relax, run.cp_bound)
+    if bound is not None and not math.isfinite(bound):
+        bound = None
     if run.proven and run.best is not None:
         bound = run.best[0]
     info["cp_bound"] = run.cp_bound
@@ -155,12 +163,19 @@ class _Run:
         data, forced = self.data, self.opts.same_duration
         balanced = data.instance.balance_tolerance is not None and data.n_trucks >= 2
         phases = [forced] if forced is not None else ([False, True] if balanced else [False])
-        cands = build_candidates(data, same_duration=phases[0])
+        try:
+            cands = build_candidates(data, same_duration=phases[0], budget=self.budget)
+        except CandidatesUnfinished:  # out of time: the greedy plan, no bound
+            info["candidates"] = "unfinished at the time limit"
+            return math.inf
         relax = relaxation_bound(data, cands)
         self.offer_greedy(cands, greedy)
         for i, same in enumerate(phases):
             if i:
-                cands = build_candidates(data, same_duration=same)
+                try:
+                    cands = build_candidates(data, same_duration=same, budget=self.budget)
+                except CandidatesUnfinished:
+                    break
             padding = balanced and not same and forced is None
             model = MipModel(data, cands, scale=self.opts.scale, padding=padding)
             info.update(scale=model.scale, obj_scale=model.k, eps=model.eps)

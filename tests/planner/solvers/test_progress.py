@@ -58,19 +58,29 @@ def test_a_stop_request_spends_every_budget() -> None:
 
 def test_a_stop_request_interrupts_a_running_cp_sat_solve() -> None:
     """CP-SAT watches only its own time limit; the stop request reaches it through the
-    watcher thread (paper-m is not proved within minutes, so only the stop ends it)."""
+    watcher thread. The stop is sent once CP-SAT has reported a solution (paper-m is not
+    proved within minutes, so only the stop can end the solve early)."""
     import threading
+    import time
 
     inst = load_instance(ROOT / "instances" / "paper-m.json")
     clear_stop()
-    timer = threading.Timer(2.0, request_stop)
-    timer.start()
-    try:
-        with tracking("mip") as progress:
+    with tracking("mip") as progress:
+
+        def stop_once_cp_sat_runs() -> None:
+            end = time.monotonic() + 300
+            while progress.phase != "CP-SAT" and time.monotonic() < end:
+                time.sleep(0.05)
+            request_stop()
+
+        watcher = threading.Thread(target=stop_once_cp_sat_runs, daemon=True)
+        watcher.start()
+        try:
             result = solve(inst, "mip", time_limit=600, params={"workers": 1})
-    finally:
-        timer.cancel()
-        clear_stop()
+        finally:
+            clear_stop()
+    watcher.join(timeout=5)
+    assert progress.phase in ("CP-SAT", "done")
     assert result.evaluation.feasible and result.status.value == "FEASIBLE"
     assert result.runtime_s < 300  # ended by the request, far before its 600 s limit
     assert progress.incumbent is not None and progress.bound is not None
