@@ -18,7 +18,7 @@ from typing import Any, NamedTuple, Protocol
 from planner.model.errors import InputError
 from planner.model.instance import Instance
 from planner.solvers.params import ParamsObject, params_dict, parse_params
-from planner.solvers.progress import report as report_progress
+from planner.solvers.progress import report_result
 from planner.solvers.result import SolveResult
 
 
@@ -148,5 +148,5 @@ def solve(
         raise InputError("this method takes a mapping", field="params", id=method)
     result = SOLVERS[method](instance, time_limit=time_limit, seed=seed, params=raw)
     if result.evaluation.feasible:  # the evaluator's score of the returned plan, last
-        report_progress(incumbent=result.score, bound=result.bound, phase="done")
+        report_result(result.score, result.bound)
     return result

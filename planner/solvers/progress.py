@@ -116,3 +116,15 @@ def report(
         progress.iterations = iterations
     if phase is not None:
         progress.phase = phase
+
+
+def report_result(score: float, bound: float | None) -> None:
+    """The evaluator's score of the returned plan: it replaces the solvers' claims, which
+    may differ from it in the last digits, or be of a plan the final polish improved."""
+    progress = _current
+    if progress is None:
+        return
+    progress.incumbent = score
+    if bound is not None:
+        progress.bound = bound
+    progress.phase = "done"
