@@ -22,7 +22,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-METHODS = ("greedy", "heuristic", "mcts", "mip", "hybrid")
+METHODS = ("greedy", "heuristic", "mcts", "mip", "ortools", "hybrid")
 INSTANCES = ("paper-s", "paper-m", "paper-l")
 LIMITS = (2.0, 5.0, 10.0)
 
@@ -87,7 +87,13 @@ def main() -> None:
     args.out.mkdir(parents=True, exist_ok=True)
     methods = [m for m in args.methods.split(",") if m]
     started = datetime.now(UTC)
-    rows = []
+    saved = args.out / "time_limits.json"
+    # rows of methods not rerun now are kept from the last run (--methods reruns a few)
+    rows = (
+        [r for r in json.loads(saved.read_text())["rows"] if r["method"] not in methods]
+        if (saved.exists())
+        else []
+    )
     for m in methods:
         for i in INSTANCES:
             for t in LIMITS:
@@ -100,7 +106,7 @@ def main() -> None:
         "finished_utc": datetime.now(UTC).isoformat(timespec="minutes"),
     }
     (args.out / "time_limits.json").write_text(json.dumps({"meta": meta, "rows": rows}, indent=1))
-    if set(methods) == set(METHODS):
+    if {r["method"] for r in rows} >= set(METHODS):
         (args.out / "time_limits.md").write_text(table(rows) + "\n")
     over = [r for r in rows if not r["within"]]
     print(f"{len(rows) - len(over)} of {len(rows)} runs within T + max(1 s, 5 %)")

@@ -11,7 +11,7 @@ import sys
 import time
 from dataclasses import replace
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 import typer.core
@@ -19,6 +19,10 @@ import typer.core
 from planner.cli.app import EXIT_INFEASIBLE, EXIT_INTERRUPTED, _command, app, console
 from planner.cli.live import live_status, stop_on_interrupt
 from planner.model.errors import InputError
+
+if TYPE_CHECKING:
+    from planner.model.instance import Instance
+    from planner.solvers.result import SolveResult
 
 
 def _method_help() -> str:
@@ -124,34 +128,57 @@ def solve(
     terminal. Ctrl-C stops the search: the best plan so far is written and the exit
     status is 130.
     """
-    from planner.cli.tables import result_table
-    from planner.io.json_io import load_instance, save_solution, solution_to_dict
-    from planner.solvers import DEFAULT_METHOD, params_class
+    from planner.io.json_io import load_instance
+    from planner.solvers import DEFAULT_METHOD
     from planner.solvers import solve as run_solve
-    from planner.solvers.params import parse_params
 
     method = method or DEFAULT_METHOD
-    params = parse_param_items(param or [])
-    if policy is not None:
-        params["policy"] = str(policy)
-    if rl_assign:
-        params["rl_assign"] = True
-    cls = params_class(method)  # bad parameters fail before the instance is read
-    if cls is not None:
-        parse_params(cls, params, method)
+    params = _solve_params(method, param or [], policy, rl_assign)
     inst = load_instance(instance)
     if not time_limit > 0:
         raise InputError(f"must be > 0, got {time_limit}", field="time_limit")
     solver_s = _solver_seconds(time_limit, plot is not None)
     with stop_on_interrupt() as interrupt, live_status(method, not quiet):
         result = run_solve(inst, method, time_limit=solver_s, seed=seed, params=params)
-    # No wall-clock time in the file: the same seed must give a byte-identical solution.
+    _write_outputs(inst, result, output, plot, interrupt.requested)
+    _print_result(result, as_json)
+    if interrupt.requested:
+        print("interrupted: wrote the best plan found so far", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    return 0 if result.status.value in ("OPTIMAL", "FEASIBLE") else EXIT_INFEASIBLE
+
+
+def _solve_params(
+    method: str, items: list[str], policy: Path | None, rl_assign: bool
+) -> dict[str, Any]:
+    """``--param`` items plus the hybrid's own options, checked before the instance is read."""
+    from planner.solvers import params_class
+    from planner.solvers.params import parse_params
+
+    params = parse_param_items(items)
+    if policy is not None:
+        params["policy"] = str(policy)
+    if rl_assign:
+        params["rl_assign"] = True
+    cls = params_class(method)
+    if cls is not None:
+        parse_params(cls, params, method)
+    return params
+
+
+def _write_outputs(
+    inst: Instance, result: SolveResult, output: Path | None, plot: Path | None, stopped: bool
+) -> None:
+    """The solution file (no wall-clock time in it: the same seed gives the same bytes)
+    and the route picture."""
+    from planner.io.json_io import save_solution
+
     extra: dict[str, Any] = {
         "status": result.status.value,
         "bound": result.bound,
         "metrics": result.evaluation.to_dict(),
     }
-    if interrupt.requested:
+    if stopped:
         extra["note"] = "interrupted (Ctrl-C): the best plan found before the stop"
     solution = replace(result.solution, extra={**result.solution.extra, **extra})
     if output is not None:
@@ -160,20 +187,18 @@ def solve(
         from planner.plotting.routes import save_route_plot
 
         save_route_plot(inst, solution, plot)
+
+
+def _print_result(result: SolveResult, as_json: bool) -> None:
+    """The evaluator's summary: a table (and the violations), or the metrics as JSON."""
+    from planner.cli.tables import result_table
+
     if as_json:
-        print(
-            json.dumps(
-                solution_to_dict(solution)["metrics"] | {"status": result.status.value}, indent=1
-            )
-        )
-    else:
-        console.print(result_table(result))
-        for v in result.evaluation.violations:
-            console.print(f"[red]violation[/] {v.code} {' '.join(v.ids)}: {v.message}")
-    if interrupt.requested:
-        print("interrupted: wrote the best plan found so far", file=sys.stderr)
-        return EXIT_INTERRUPTED
-    return 0 if result.status.value in ("OPTIMAL", "FEASIBLE") else EXIT_INFEASIBLE
+        print(json.dumps(result.evaluation.to_dict() | {"status": result.status.value}, indent=1))
+        return
+    console.print(result_table(result))
+    for v in result.evaluation.violations:
+        console.print(f"[red]violation[/] {v.code} {' '.join(v.ids)}: {v.message}")
 
 
 @_command()
