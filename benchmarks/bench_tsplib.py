@@ -2,7 +2,7 @@
 
     .venv/bin/python benchmarks/bench_tsplib.py --seconds 10
 
-For each ``../shared/benchmarks/tsplib/*.tsp``: (1) the route improver of :mod:`planner.routing.tsp`
+For each ``tests/data/tsplib/*.tsp``: (1) the route improver of :mod:`planner.routing.tsp`
 on TSPLIB's own problem (the rounded EUC_2D matrix), and (2) ``-m heuristic`` on the
 :func:`planner.io.tsplib.import_tsplib` instance, whose objective is the true Euclidean
 length; both tours are measured with the rounded metric against the published optimum.
@@ -18,7 +18,7 @@ from planner.io.tsplib import import_tsplib, read_tsplib_coords, tsplib_matrix, 
 from planner.routing.tsp import solve_tsp_tour
 from planner.solvers import solve
 
-TSPLIB = Path(__file__).resolve().parents[1].parent / "shared" / "benchmarks" / "tsplib"
+TSPLIB = Path(__file__).resolve().parents[1] / "tests" / "data" / "tsplib"
 
 
 def optima(folder: Path) -> dict[str, int]:

@@ -1,4 +1,4 @@
-"""The immutable problem instance (``../shared/spec/MODEL.md`` section 2).
+"""The immutable problem instance (docs/model.md section 2).
 
 An :class:`Instance` checks its structural invariants when it is constructed
 (:func:`planner.model.invariants.check_invariants`: numbers in range, unique ids,

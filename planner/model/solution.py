@@ -1,4 +1,4 @@
-"""The immutable solution (``../shared/spec/MODEL.md`` section 3)."""
+"""The immutable solution (docs/model.md section 3)."""
 
 from __future__ import annotations
 
