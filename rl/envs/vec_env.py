@@ -1,7 +1,7 @@
 """A stable-baselines3 VecEnv in which every drone of every env copy is one slot.
 
 SuperSuit's adapters break SB3 seeding, merge truncation into termination and count episodes
-per agent (docs/rl.md, section 3), so this small adapter does it directly:
+per agent, so this small adapter does it directly:
 
 * slot observations are ``[local observation | global state]`` (the policy splits them);
 * drones that have finished (back at the truck with nothing left, or lost) stay as no-op
