@@ -19,6 +19,7 @@ $(STAMP): pyproject.toml
 	# numba compiles the simulator's kernels once into its on-disk cache, here at install
 	# time, so that no solve spends its time limit compiling.
 	$(BIN)/python -c "import rl; rl.warm_up()"
+	$(BIN)/planner bound instances/tiny.json --time-limit 1 > /dev/null
 	@rm -f $(VENV)/.stamp-*
 	@touch $@
 

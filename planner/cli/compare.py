@@ -77,12 +77,12 @@ def register(app: typer.Typer) -> None:
             print(f"error: {err}", file=sys.stderr)
             raise typer.Exit(1) from None
         console = Console()
-        for s in summarize(result.rows):
+        for s in summarize(result.rows, result.bounds):
             best = s.best_method or "—"
             line = ", ".join(f"{m.method} {fmt_stat(m.metrics['score'])}" for m in s.methods)
             console.print(f"[bold]{s.instance}[/] best [green]{best}[/]: {line}")
             if s.bound is not None:
-                console.print(f"  proven bound {fmt(s.bound)}")
+                console.print(f"  proven upper bound {fmt(s.bound)}")
         console.print(
             f"{result.computed} jobs computed, {result.reused} reused; "
             f"report: {result.files.get('html', out / 'results.csv')}"

@@ -22,6 +22,9 @@ class Comparison:
         How many jobs ran now and how many were taken from an earlier run.
     files
         The written files by role (``csv``, ``json``, ``markdown``, ``html``).
+    bounds
+        A proven upper bound on the optimal score of each instance (by name), from
+        :func:`planner.bounds.upper_bound`, when the comparison computed them.
     """
 
     out_dir: Path
@@ -29,6 +32,7 @@ class Comparison:
     computed: int
     reused: int
     files: dict[str, Path] = field(default_factory=dict)
+    bounds: dict[str, float] = field(default_factory=dict)
 
     def scores(self) -> dict[tuple[str, str], list[float]]:
         """Scores per ``(instance, method)`` over seeds."""

@@ -16,6 +16,7 @@ from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from planner.comparison.bounds import instance_bounds
 from planner.comparison.jobs import Job, execute, file_sha256
 from planner.comparison.outcome import Comparison
 from planner.comparison.rows import Key, RowLog, csv_text, read_rows, row_key
@@ -37,6 +38,7 @@ def compare(
     params: Mapping[str, Mapping[str, Any]] | None = None,
     report: bool = True,
     progress: bool = True,
+    bound_time: float | None = None,
 ) -> Comparison:
     """Run ``methods`` on ``instances`` with ``seeds`` seeds each and write the reports.
 
@@ -60,6 +62,9 @@ def compare(
         Per-method solver parameters.
     report, progress
         Write ``report.md``/``report.html`` and show a rich progress bar.
+    bound_time
+        Seconds for :func:`planner.bounds.upper_bound` on each instance (default: the
+        solves' ``time_limit``; 0 skips it). Kept in ``bounds.json`` and reused.
 
     Returns
     -------
@@ -82,6 +87,10 @@ def compare(
     rows = [every[j.key] | {"instance_file": j.instance_file} for j in jobs if j.key in every]
     comparison = Comparison(out, rows, computed=computed, reused=len(jobs) - len(todo))
     comparison.files["csv"] = csv_path
+    seconds = time_limit if bound_time is None else bound_time
+    if seconds > 0:
+        comparison.bounds = instance_bounds(jobs, seconds, out / "bounds.json")
+        comparison.files["bounds"] = out / "bounds.json"
     meta = {
         "time_limit": time_limit,
         "seeds": seeds,
@@ -93,7 +102,9 @@ def compare(
         "reused": comparison.reused,
         "wall_s": time.perf_counter() - started,
     }
-    write_json_atomic(out / "results.json", {"meta": meta, "rows": rows})
+    write_json_atomic(
+        out / "results.json", {"meta": meta, "rows": rows, "bounds": comparison.bounds}
+    )
     comparison.files["json"] = out / "results.json"
     if report:
         from planner.comparison.report.write import write_reports

@@ -78,8 +78,14 @@ def _sum_optional(values: Sequence[Any]) -> int | None:
     return sum(present) if present else None
 
 
-def summarize(rows: Sequence[Mapping[str, Any]]) -> list[InstanceSummary]:
-    """Per-instance summaries, instances and methods in first-seen order."""
+def summarize(
+    rows: Sequence[Mapping[str, Any]], bounds: Mapping[str, float] | None = None
+) -> list[InstanceSummary]:
+    """Per-instance summaries, instances and methods in first-seen order.
+
+    ``bounds`` adds proven upper bounds by instance name (the comparison's own bound
+    computation) to those the rows carry; the tightest one is the instance's bound.
+    """
     groups: dict[str, dict[str, list[Mapping[str, Any]]]] = {}
     for r in rows:
         groups.setdefault(str(r["instance"]), {}).setdefault(str(r["method"]), []).append(r)
@@ -99,10 +105,12 @@ def summarize(rows: Sequence[Mapping[str, Any]]) -> list[InstanceSummary]:
                     rl_sorties=_sum_optional([r.get("rl_sorties") for r in ok]),
                 )
             )
-        bounds = [
+        known = [
             float(r["bound"]) for rs in by_method.values() for r in rs if r.get("bound") is not None
         ]
-        bound = min(bounds) if bounds else None
+        if bounds and name in bounds:
+            known.append(float(bounds[name]))
+        bound = min(known) if known else None
         pool = [m for m in stats if m.feasible == m.runs and m.runs] or stats
         pool = [m for m in pool if math.isfinite(m.metrics["score"].mean)]
         best = max(pool, key=lambda m: m.metrics["score"].mean) if pool else None

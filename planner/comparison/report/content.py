@@ -183,7 +183,7 @@ def build_report(
 ) -> tuple[Report, list[FigureFile]]:
     """The report's blocks and its figures."""
     rows = comparison.rows
-    summaries = summarize(rows)
+    summaries = summarize(rows, comparison.bounds)
     figures = make_figures(rows, comparison.out_dir)
     rep = Report("Planner comparison")
     rep.add(
