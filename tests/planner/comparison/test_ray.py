@@ -25,8 +25,15 @@ def _plan_fields(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     return sorted(keep, key=lambda r: (r["instance"], r["method"], r["seed"]))
 
 
-def test_local_ray_rows_equal_in_process_rows(tmp_path: Path) -> None:
+def test_ray_runs_like_one_process_and_survives_a_lost_worker(tmp_path: Path) -> None:
+    """One test, so that the two Ray clusters never run at once (pytest-xdist would put
+    two tests on two workers, and the killer below could hit the other's worker)."""
     pytest.importorskip("ray")
+    _rows_equal_in_process_rows(tmp_path / "equal")
+    _lost_worker_keeps_rows_and_rerun_resumes(tmp_path / "lost")
+
+
+def _rows_equal_in_process_rows(tmp_path: Path) -> None:
     instances = [str(ROOT / "instances" / "tiny.json"), str(ROOT / "tests" / "data" / "base.json")]
     kwargs: dict[str, Any] = dict(
         methods=["greedy", "heuristic"], time_limit=1.0, seeds=2, progress=False, report=False
@@ -43,10 +50,9 @@ def test_local_ray_rows_equal_in_process_rows(tmp_path: Path) -> None:
     assert _plan_fields(distributed.rows) == _plan_fields(local.rows)
 
 
-def test_a_lost_ray_worker_keeps_the_finished_rows_and_a_rerun_resumes(tmp_path: Path) -> None:
+def _lost_worker_keeps_rows_and_rerun_resumes(tmp_path: Path) -> None:
     """Kill one Ray worker once a row is on disk: compare raises JobsLost naming what
     finished; the same call again computes only the jobs that are missing."""
-    pytest.importorskip("ray")
     import os
     import signal
     import subprocess

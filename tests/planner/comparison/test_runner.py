@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import base64
 import json
-import shutil
 import subprocess
 from collections.abc import Mapping
 from dataclasses import replace
@@ -179,26 +178,6 @@ def test_cli_compare(instances: list[str], tmp_path: Path) -> None:
     )
     assert code == 0 and (tmp_path / "report.html").exists()
     assert main(["compare", instances[0], "--methods", "nope", "--out", str(tmp_path)]) == 2
-
-
-def test_ray_pool(instances: list[str], tmp_path: Path) -> None:
-    ray = pytest.importorskip("ray")
-    ray.init(num_cpus=1, include_dashboard=False, ignore_reinit_error=True)
-    try:
-        res = compare(
-            instances[:1],
-            ["greedy"],
-            time_limit=1.0,
-            seeds=2,
-            out_dir=tmp_path,
-            ray_address="auto",
-            progress=False,
-            report=False,
-        )
-        assert res.computed == 2 and all(r["score"] is not None for r in res.rows)
-    finally:
-        ray.shutdown()
-        shutil.rmtree(tmp_path, ignore_errors=True)
 
 
 def test_public_api_compare_is_the_function(instances: list[str], tmp_path: Path) -> None:
