@@ -2,9 +2,9 @@
 
     .venv/bin/python benchmarks/bench_compare.py --out out/bench-compare
 
-1. ``compare(paper-s, paper-m, paper-l; greedy, heuristic, mip, mcts, hybrid; seeds 0..2)``
+1. ``compare(paper-s, paper-m, paper-l; greedy, heuristic, mip, mcts, ortools, hybrid; seeds 0..2)``
    with the same time limit per run (default 10 s), written to ``OUT/full`` (resumable);
-   the headline table (mean score per method and instance, gains of hybrid and mcts over
+   the headline table (mean score per method and instance, the gap to the proven bound, gains over
    greedy and heuristic, RL flying vs shortest-path flying) is printed as Markdown.
 2. The speed-up of ``workers=2`` over ``workers=1`` on a smaller batch (``OUT/speedup-*``,
    recomputed each time).
@@ -29,7 +29,7 @@ from planner.solvers import SOLVERS
 
 ROOT = Path(__file__).resolve().parents[1]
 INSTANCES = [str(ROOT / "instances" / f"{n}.json") for n in ("paper-s", "paper-m", "paper-l")]
-METHODS = ["greedy", "heuristic", "mip", "mcts", "hybrid"]
+METHODS = ["greedy", "heuristic", "mip", "mcts", "ortools", "hybrid"]
 
 
 def _available(methods: list[str]) -> list[str]:
@@ -40,14 +40,14 @@ def _available(methods: list[str]) -> list[str]:
     return [m for m in methods if m in SOLVERS]
 
 
-def headline(rows: list[dict[str, Any]]) -> str:
-    """Markdown: mean score per instance and method, gains, RL flight cost."""
+def headline(rows: list[dict[str, Any]], bounds: dict[str, float]) -> str:
+    """Markdown: mean score per instance and method, gains, gap to the proven bound."""
     lines = [
         "| instance | method | mean score ± sd | feasible | gain vs greedy % | "
-        "gain vs heuristic % | mean s |",
-        "| --- | --- | --- | --- | --- | --- | --- |",
+        "gain vs heuristic % | gap to bound % | mean s |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
-    for s in summarize(rows):
+    for s in summarize(rows, bounds):
         mean = {m.method: m.metrics["score"].mean for m in s.methods}
         for m in s.methods:
             st = m.metrics["score"]
@@ -57,9 +57,10 @@ def headline(rows: list[dict[str, Any]]) -> str:
                 gains.append(f"{100 * (st.mean - base) / abs(base):+.2f}" if base == base else "—")
             lines.append(
                 f"| {s.instance} | {m.method} | {st.mean:.2f} ± {st.sd:.2f} | "
-                f"{m.feasible}/{m.runs} | {gains[0]} | {gains[1]} | "
+                f"{m.feasible}/{m.runs} | {gains[0]} | {gains[1]} | {m.gap_bound_pct:.2f} | "
                 f"{m.metrics['runtime_s'].mean:.1f} |"
             )
+        lines.append(f"| {s.instance} | *proven upper bound* | {s.bound:.2f} | | | | | |")
     return "\n".join(lines)
 
 
@@ -151,7 +152,7 @@ def main() -> None:
         )
         wall = time.perf_counter() - t0
         print(f"\nfull: {res.computed} jobs computed, {res.reused} reused, {wall:.1f} s wall")
-        print(headline(res.rows))
+        print(headline(res.rows, res.bounds))
         print()
         print(rl_cost(out / "full"))
         feasible = [r["feasible"] for r in res.rows]
