@@ -134,8 +134,9 @@ class PlanData:
     def pareto_schedules(self, truck: int, p: int) -> list[StopSchedule]:
         """The (duration, weighted offsets) Pareto schedules of stop ``p`` on ``truck``.
 
-        Exact for stops small enough to enumerate, else LPT and load-shifted variants
-        (:func:`planner.planning.scheduling.pareto_schedules`); cached per drone count.
+        Exact for stops small enough to enumerate, else LPT variants, a shortest split and
+        trade-offs (:func:`planner.planning.scheduling.pareto_schedules`). Computed once
+        per (drone count, stop), on first use: the large stops' splits cost a few ms each.
         """
         key = (int(self.drones[truck]), p)
         hit = self._pareto.get(key)

@@ -24,6 +24,7 @@ import numpy as np
 import numpy.typing as npt
 
 from planner.model.lpt import lpt_assignment
+from planner.planning.partition import canonical, min_makespan_partition, tradeoff_partitions
 
 Queues = tuple[tuple[int, ...], ...]
 #: Per-job numbers: a sequence or a 1-D array.
@@ -135,7 +136,8 @@ def pareto_schedules(
 
     Exact (every split into at most ``drones`` queues, each in Smith order, which is
     optimal for a fixed split) when the number of splits is at most ``max_partitions``;
-    otherwise LPT and a few load-shifted variants, filtered the same way.
+    otherwise LPT and its one-job moves, a shortest split and makespan / delivery
+    trade-offs (:mod:`planner.planning.partition`), filtered the same way.
     """
     schedules, _ = candidate_schedules(
         flight_min, handling_min, drones, weights=weights, max_partitions=max_partitions
@@ -309,7 +311,13 @@ def _nondominated(durations: Floats, vals: np.ndarray, same_duration: bool) -> l
 
 
 def _heuristic_partitions(busy: np.ndarray, drones: int, w: np.ndarray) -> list[list[list[int]]]:
-    """LPT's split and a few variants that move one job between queues."""
+    """LPT's split, one-job moves of it, the shortest split found and trade-offs from it.
+
+    LPT and its moves keep the default schedule among the candidates; the shortest split
+    (:func:`~planner.planning.partition.min_makespan_partition`) and the trade-off splits
+    are what a stop early in a route (short) or late in it (early deliveries) wants.
+    Duplicates are dropped, first occurrence kept, so the list is deterministic.
+    """
     base = [list(q) for q in lpt_schedule(busy, drones, w)]
     out = [[q for q in base if q]]
     for src in range(drones):
@@ -320,4 +328,14 @@ def _heuristic_partitions(busy: np.ndarray, drones: int, w: np.ndarray) -> list[
                     moved[src].remove(k)
                     moved[dst].append(k)
                     out.append([q for q in moved if q])
-    return out
+    b, wl = busy.tolist(), w.tolist()
+    short = min_makespan_partition(b, drones)
+    out += [short, *tradeoff_partitions(b, drones, wl, short)]
+    seen: set[tuple[tuple[int, ...], ...]] = set()
+    unique = []
+    for part in out:
+        key = tuple(map(tuple, canonical(part)))
+        if key not in seen:
+            seen.add(key)
+            unique.append(part)
+    return unique

@@ -3,12 +3,16 @@
 from __future__ import annotations
 
 import itertools
+from pathlib import Path
 
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from planner.io.json_io import load_instance
+from planner.planning.plan_data import PlanData
 from planner.planning.scheduling import (
+    MAX_PARTITIONS,
     candidate_schedules,
     count_partitions,
     lpt_schedule,
@@ -18,6 +22,7 @@ from planner.planning.scheduling import (
 )
 from tests.helpers import all_schedules
 
+PAPER_L = Path(__file__).parents[3] / "instances" / "paper-l.json"
 flights = st.lists(st.floats(0.5, 12.0), min_size=1, max_size=6)
 weights = st.lists(st.floats(0.0, 3.0), min_size=6, max_size=6)
 
@@ -111,3 +116,50 @@ def test_clipped_candidates_cover_every_schedule(
                 for s in cands
             )
             assert ok
+
+
+@settings(max_examples=50, deadline=None)
+@given(flights, weights, st.integers(2, 3), st.floats(0.0, 2.0))
+def test_large_stop_candidates_are_timed_exactly_and_hold_the_shortest(
+    flight: list[float], w: list[float], drones: int, h: float
+) -> None:
+    """The fallback (forced with ``max_partitions=0``): valid, priced by schedule_times,
+    its shortest candidate as short as brute force, never worse than LPT, deterministic."""
+    wk = np.array(w[: len(flight)])
+    cands, exact = candidate_schedules(flight, h, drones, weights=wk, max_partitions=0)
+    assert not exact or len(flight) == 0
+    for s in cands:
+        assert sorted(k for q in s.queues for k in q) == list(range(len(flight)))
+        assert len(s.queues) == drones
+        duration, offsets = schedule_times(flight, h, s.queues)
+        assert s.duration == duration
+        assert np.array_equal(s.offsets, offsets)
+        assert s.weighted_offsets == float(wk @ offsets)
+    shortest = min(d for d, _ in _all(flight, h, drones))
+    assert abs(min(s.duration for s in cands) - shortest) <= 1e-9
+    lpt_d, lpt_o = schedule_times(flight, h, lpt_schedule(np.array(flight) + h, drones, wk))
+    assert any(
+        s.duration <= lpt_d + 1e-9 and s.weighted_offsets <= float(wk @ lpt_o) + 1e-9 for s in cands
+    )
+    again, _ = candidate_schedules(flight, h, drones, weights=wk, max_partitions=0)
+    assert [s.queues for s in again] == [s.queues for s in cands]
+
+
+def test_paper_l_large_stops_get_shorter_schedules_deterministically() -> None:
+    """On paper-l's stops too large to enumerate the set holds splits shorter than LPT's."""
+    inst = load_instance(PAPER_L)
+    data = PlanData.build(inst)
+    h = inst.drone.handling_min
+    d = int(data.drones[0])
+    gained = 0.0
+    for p, stop in enumerate(data.stops):
+        if count_partitions(len(stop.customers), d) <= MAX_PARTITIONS:
+            continue
+        w = data.job_weights(p)
+        front = pareto_schedules(stop.flight_min, h, d, w)
+        lpt_d = data.default_schedule(0, p)[1]
+        assert front[0].duration <= lpt_d + 1e-9
+        gained += lpt_d - front[0].duration
+        again = pareto_schedules(stop.flight_min, h, d, w)
+        assert [(s.queues, s.duration) for s in again] == [(s.queues, s.duration) for s in front]
+    assert gained > 5.0  # minutes over all large stops (10.1 when written)

@@ -13,6 +13,7 @@ from hypothesis import strategies as st
 from planner.evaluation.evaluator import evaluate
 from planner.io.json_io import load_instance
 from planner.planning.plan_data import build_solution, plan_data, plan_objective
+from planner.planning.scheduling import schedule_times
 from planner.routing.schedules import polish_schedules
 from planner.routing.search import local_search, neighbour_lists
 from planner.routing.state import RouteState
@@ -20,6 +21,7 @@ from planner.solvers.budget import Budget
 from tests.helpers import close, random_routes, routing_instance
 
 PAPER_M = Path(__file__).parents[3] / "instances" / "paper-m.json"
+PAPER_L = PAPER_M.with_name("paper-l.json")
 
 
 @pytest.mark.parametrize("kind", ["plain", "mixed"])
@@ -60,3 +62,22 @@ def test_polishing_past_the_deadline_keeps_the_defaults() -> None:
     score, chosen = polish_schedules(data, routes, budget=Budget(0.0))
     assert chosen == {}
     assert close(score, plan_objective(data, routes)[0])
+
+
+def test_polishing_paper_l_uses_shorter_large_stop_splits_and_is_exact() -> None:
+    """paper-l's stops are too large to enumerate: the shortest splits found are chosen."""
+    inst = load_instance(PAPER_L)
+    data = plan_data(inst)
+    routes = random_routes(random.Random(1), data.n_parking, data.n_trucks)
+    default, _ = plan_objective(data, routes)
+    score, chosen = polish_schedules(data, routes)
+    ev = evaluate(inst, build_solution(data, routes, method="t", schedules=chosen))
+    assert close(score, ev.score)
+    assert score > default + 1.0
+    shorter = [
+        (v, p)
+        for (v, p), queues in chosen.items()
+        if schedule_times(data.stops[p].flight_min, inst.drone.handling_min, queues)[0]
+        < data.default_schedule(v, p)[1] - 1e-6
+    ]
+    assert len(shorter) >= 5
