@@ -96,10 +96,10 @@ def run_job(job: Job) -> dict[str, Any]:
             _limit_torch()
     name = solution_name(instance.name, job.method, job.seed, job.time_limit)
     solution = result.solution
+    # no wall-clock figure in the file (the row keeps runtime_s): same seed, same bytes
     extra = dict(solution.extra) | {
         "metrics": result.evaluation.to_dict(),
         "status": result.status.value,
-        "runtime_s": result.runtime_s,
     }
     save_solution(replace(solution, extra=extra), Path(job.out_dir) / "solutions" / name)
     return result_row(

@@ -26,3 +26,12 @@ def test_bounds_are_above_every_plan_and_kept(tmp_path: Path) -> None:
         assert s.bound is not None and s.bound <= again.bounds[s.instance] + 1e-12
         assert all(m.gap_bound_pct >= -1e-9 for m in s.methods)
     assert "gap" in (tmp_path / "report.md").read_text().lower()
+
+
+def test_solution_files_carry_no_wall_clock_figures(tmp_path: Path) -> None:
+    instances = [str(ROOT / "instances" / "tiny.json")]
+    res = compare(instances, ["greedy"], time_limit=1.0, seeds=1, out_dir=tmp_path,
+                  report=False, progress=False, bound_time=0)  # fmt: skip
+    assert res.rows[0]["runtime_s"] is not None  # the row keeps the measurement
+    text = (tmp_path / res.rows[0]["solution"]).read_text()
+    assert '_s"' not in text
