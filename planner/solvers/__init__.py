@@ -52,12 +52,8 @@ def _lazy(entry: Entry) -> Solver:
     def solver(
         instance: Instance, *, time_limit: float, seed: int, params: Mapping[str, Any]
     ) -> SolveResult:
-        started = time.perf_counter()
         fn = getattr(importlib.import_module(entry.module), entry.function)
-        # The first use imports the solver's module (OR-Tools, numba, ...): that time is
-        # part of the time limit, so the solver gets what is left.
-        left = max(MIN_TIME_LIMIT_S, time_limit - (time.perf_counter() - started))
-        result: SolveResult = fn(instance, time_limit=left, seed=seed, params=params)
+        result: SolveResult = fn(instance, time_limit=time_limit, seed=seed, params=params)
         return result
 
     solver.__name__ = entry.function
@@ -65,7 +61,7 @@ def _lazy(entry: Entry) -> Solver:
     return solver
 
 
-#: The least a solver is handed after the time its import took (seconds).
+#: The least a solver is handed after the time its first import took (seconds).
 MIN_TIME_LIMIT_S = 0.05
 
 SOLVERS: dict[str, Solver] = {method: _lazy(entry) for method, entry in BUILTIN.items()}
@@ -135,10 +131,11 @@ def solve(
         For an unknown method, a non-positive time limit, or a parameter the method does
         not have or whose value it rejects (``field`` is ``params.KEY``).
     """
+    started = time.perf_counter()
     _check_method(method)
     if not time_limit > 0:
         raise InputError(f"must be > 0, got {time_limit}", field="time_limit")
-    cls = params_class(method)
+    cls = params_class(method)  # the first use imports the module (OR-Tools, numba, ...)
     checked = parse_params(cls, params, method) if cls is not None else None
     if params is None or isinstance(params, Mapping):
         raw = dict(params or {})
@@ -146,7 +143,9 @@ def solve(
         raw = params_dict(checked)
     else:
         raise InputError("this method takes a mapping", field="params", id=method)
-    result = SOLVERS[method](instance, time_limit=time_limit, seed=seed, params=raw)
+    # that import is part of the time limit: the solver gets what is left
+    left = max(MIN_TIME_LIMIT_S, time_limit - (time.perf_counter() - started))
+    result = SOLVERS[method](instance, time_limit=left, seed=seed, params=raw)
     if result.evaluation.feasible:  # the evaluator's score of the returned plan, last
         report_result(result.score, result.bound)
     return result

@@ -1,4 +1,6 @@
-"""Where trained policies live, without importing torch: the shipped ones and user paths.
+"""Where trained policies live and what their sidecars say, without importing torch.
+
+Both loaders (the torch policy and the numpy actor) read a policy's files through here.
 
 A policy is ``NAME.zip`` (stable-baselines3) with its ``NAME.json`` sidecar and, when
 exported, ``NAME.actor.npz`` (:mod:`rl.agents.numpy_actor`).
@@ -6,9 +8,12 @@ exported, ``NAME.actor.npz`` (:mod:`rl.agents.numpy_actor`).
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
+from typing import Any
 
 from planner.model.errors import InputError
+from rl.sim.config import EnvOptions, RewardConfig
 
 POLICY_DIR = Path(__file__).resolve().parents[1] / "policies"
 #: The default shipped policy: the first of these that exists.
@@ -35,3 +40,19 @@ def policy_path(path: str | Path | None = None) -> Path:
     if not p.exists():
         raise InputError("policy file does not exist", field="policy", id=str(p))
     return p
+
+
+def read_sidecar(policy_zip: str | Path) -> dict[str, Any]:
+    """The policy's ``NAME.json`` sidecar (how it was trained), or ``{}`` when there is none."""
+    side = Path(policy_zip).with_suffix(".json")
+    meta: dict[str, Any] = json.loads(side.read_text()) if side.exists() else {}
+    return meta
+
+
+def sidecar_options(meta: dict[str, Any]) -> EnvOptions:
+    """The EnvOptions a policy was trained with (defaults when its sidecar has none)."""
+    if "options" not in meta:
+        return EnvOptions()
+    data = dict(meta["options"])
+    reward = RewardConfig(**data.pop("reward", {}))
+    return EnvOptions(**data, reward=reward)

@@ -11,13 +11,12 @@ checks that it picks the same actions as the torch policy on recorded observatio
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from rl.sim.config import EnvOptions, RewardConfig
+from rl.agents.files import read_sidecar, sidecar_options
 
 if TYPE_CHECKING:
     from rl.agents.policy import SharedPolicy
@@ -46,7 +45,7 @@ class NumpyActor:
         self.n_actions = int(weights["n_actions"])
         self.use_mask = bool(weights["use_mask"])
         self.meta = meta
-        self.options = _options(meta)
+        self.options = sidecar_options(meta)
         self._rng = np.random.default_rng(0)
 
     def seed(self, seed: int) -> None:
@@ -87,9 +86,7 @@ def load_actor(policy_zip: str | Path) -> NumpyActor | None:
         return None
     with np.load(path) as data:
         weights = {k: data[k] for k in data.files}
-    side = Path(policy_zip).with_suffix(".json")
-    meta: dict[str, Any] = json.loads(side.read_text()) if side.exists() else {}
-    return NumpyActor(weights, meta)
+    return NumpyActor(weights, read_sidecar(policy_zip))
 
 
 def export_actor(policy: SharedPolicy, policy_zip: str | Path) -> Path:
@@ -112,11 +109,3 @@ def export_actor(policy: SharedPolicy, policy_zip: str | Path) -> Path:
     target = actor_file(policy_zip)
     np.savez(target, **out)
     return target
-
-
-def _options(meta: dict[str, Any]) -> EnvOptions:
-    if "options" not in meta:
-        return EnvOptions()
-    data = dict(meta["options"])
-    reward = RewardConfig(**data.pop("reward", {}))
-    return EnvOptions(**data, reward=reward)

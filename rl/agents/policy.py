@@ -9,7 +9,6 @@ actor's logits when ``use_mask`` is set.
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any
 
@@ -22,8 +21,8 @@ from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from stable_baselines3.common.type_aliases import PyTorchObs
 from torch import nn
 
-from rl.agents.files import policy_path
-from rl.sim.config import EnvOptions, RewardConfig
+from rl.agents.files import policy_path, read_sidecar, sidecar_options
+from rl.sim.config import EnvOptions
 
 _NEG = -1e8
 
@@ -210,13 +209,6 @@ class SharedPolicy:
         return np.minimum((p.cumsum(axis=1) < u).sum(axis=1), p.shape[1] - 1)
 
 
-def options_from_dict(data: dict[str, Any]) -> EnvOptions:
-    """EnvOptions from their JSON form (as written into a policy's sidecar)."""
-    data = dict(data)
-    reward = RewardConfig(**data.pop("reward", {}))
-    return EnvOptions(**data, reward=reward)
-
-
 def load_policy(path: str | Path | None = None) -> SharedPolicy:
     """Load a policy saved by :func:`rl.training.train.train` (``.zip`` with a ``.json`` sidecar).
 
@@ -235,10 +227,7 @@ def load_policy(path: str | Path | None = None) -> SharedPolicy:
     # The zip names the policy class by its module path at training time; pass it
     # directly so that a moved module does not break loading the shipped files.
     model = PPO.load(str(p), device="cpu", custom_objects={"policy_class": MappoPolicy})
-    meta: dict[str, Any] = {}
-    side = p.with_suffix(".json")
-    if side.exists():
-        meta = json.loads(side.read_text())
-    options = options_from_dict(meta["options"]) if "options" in meta else EnvOptions()
+    meta = read_sidecar(p)
+    options = sidecar_options(meta)
     assert isinstance(model.policy, MappoPolicy)
     return SharedPolicy(model.policy, options, meta)

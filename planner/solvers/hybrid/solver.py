@@ -35,7 +35,7 @@ from typing import Any
 from planner.evaluation.evaluator import Evaluation, evaluate
 from planner.model.instance import Instance
 from planner.model.solution import Solution
-from planner.solvers import SOLVERS, solver_available
+from planner.solvers import SOLVERS, solve, solver_available
 from planner.solvers.budget import Budget
 from planner.solvers.greedy import solve_greedy
 from planner.solvers.hybrid.flights import balance_broken, repair_balance
@@ -236,9 +236,8 @@ def _or_stage(
             errors.append(f"{method}: not available")
             continue
         try:
-            result = SOLVERS[method](
-                instance, time_limit=time_limit, seed=seed, params=dict(hp.or_params)
-            )
+            # through solve(), which checks or_params and counts the module's import
+            result = solve(instance, method, time_limit=time_limit, seed=seed, params=hp.or_params)
             return result, errors
         except Exception as err:
             errors.append(f"{method}: {type(err).__name__}: {err}")
