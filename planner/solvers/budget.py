@@ -3,7 +3,7 @@
 Like PyVRP's ``MaxRuntime``, a :class:`Budget` is made once per solve from the time
 limit and handed down; loops call :meth:`Budget.done` (or read :meth:`Budget.left`)
 instead of comparing ``time.perf_counter()`` with a deadline float of their own. A budget
-can be split (:meth:`Budget.share`) so that a phase gets part of what is left, and it
+can be split (:meth:`Budget.first`, :meth:`Budget.sub`) so that a phase gets part of it, and it
 takes an injectable clock so that tests check it without sleeping.
 """
 
@@ -96,13 +96,6 @@ class Budget:
         """
         _check_fraction(fraction)
         return Budget(fraction * self.seconds, self.clock, self.start)
-
-    def share(self, fraction: float, *, at_least: float = 0.0) -> Budget:
-        """A budget of ``fraction`` of what is left now (at least ``at_least`` seconds,
-        never more than is left)."""
-        _check_fraction(fraction)
-        left = self.left()
-        return Budget(min(left, max(at_least, fraction * left)), self.clock)
 
     def sub(self, seconds: float) -> Budget:
         """A budget of ``seconds`` from now, capped at what is left."""

@@ -54,22 +54,6 @@ def test_an_unlimited_budget_never_runs_out() -> None:
     assert not budget.done() and budget.left() == math.inf
 
 
-def test_share_takes_part_of_what_is_left_now() -> None:
-    clock = FakeClock()
-    budget = Budget(10.0, clock)
-    clock.advance(2.0)
-    half = budget.share(0.5)
-    assert half.start == clock.now and half.seconds == pytest.approx(4.0)
-    assert budget.share(0.1, at_least=3.0).seconds == pytest.approx(3.0)
-    assert budget.share(0.1, at_least=50.0).seconds == pytest.approx(8.0)  # capped at left
-    clock.advance(4.0)
-    assert half.done() and not budget.done()
-    with pytest.raises(ValueError, match="fraction"):
-        budget.share(1.5)
-    with pytest.raises(ValueError, match="fraction"):
-        budget.share(math.nan)
-
-
 def test_first_keeps_the_start() -> None:
     clock = FakeClock()
     budget = Budget(10.0, clock)
@@ -81,6 +65,10 @@ def test_first_keeps_the_start() -> None:
     assert search.done() and not budget.done()
     with pytest.raises(ValueError, match="fraction"):
         budget.first(-0.1)
+    with pytest.raises(ValueError, match="fraction"):
+        budget.first(1.5)
+    with pytest.raises(ValueError, match="fraction"):
+        budget.first(math.nan)
 
 
 def test_sub_is_capped_at_what_is_left() -> None:
