@@ -12,7 +12,6 @@ import json
 from collections.abc import Sequence
 from pathlib import Path
 
-from planner.bounds import upper_bound
 from planner.comparison.jobs import Job
 from planner.io.files import write_json_atomic
 from planner.io.json_io import load_instance
@@ -20,6 +19,10 @@ from planner.io.json_io import load_instance
 
 def instance_bounds(jobs: Sequence[Job], seconds: float, cache: Path) -> dict[str, float]:
     """The bound of each distinct instance of ``jobs`` (by instance name)."""
+    # imported here: planner.bounds loads scipy and numba, which every CLI command would
+    # otherwise pay for at start-up (the CLI imports the runner to register `compare`)
+    from planner.bounds import upper_bound
+
     saved: dict[str, dict[str, float | str]] = (
         json.loads(cache.read_text()) if cache.exists() else {}
     )
