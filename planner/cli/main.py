@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import sys
 import time
+from contextlib import nullcontext
 from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
@@ -18,6 +19,7 @@ import typer.core
 
 from planner.cli.app import EXIT_INFEASIBLE, EXIT_INTERRUPTED, _command, app, console
 from planner.cli.live import live_status, stop_on_interrupt
+from planner.cli.side_bound import SideBound
 from planner.model.errors import InputError
 
 if TYPE_CHECKING:
@@ -82,15 +84,31 @@ WRITE_RESERVE_S = 0.1
 PLOT_RESERVE_S = 1.6
 
 
-def _solver_seconds(time_limit: float, plotting: bool) -> float:
-    """What the solver may spend of ``--time-limit``: the limit is for the whole process,
-    so start-up (imports, reading the instance) and what comes after (writing, plotting)
-    are taken off. Measured in benchmarks/bench_time_limits.py."""
+def _seconds_left(time_limit: float, plotting: bool) -> float:
+    """What is left of ``--time-limit`` once the solution is written (and plotted): the
+    limit is for the whole process, so start-up (imports, reading the instance) and what
+    comes after are taken off. Measured in benchmarks/bench_time_limits.py."""
     import planner
 
     spent = time.perf_counter() - planner.IMPORTED_AT
     reserve = WRITE_RESERVE_S + (PLOT_RESERVE_S if plotting else 0.0)
-    return max(0.05, time_limit - spent - reserve)
+    return time_limit - spent - reserve
+
+
+def _with_side_bound(result: SolveResult, side: SideBound | None) -> SolveResult:
+    """``result`` with the bound computed beside it, when there is one and it is tighter.
+    A proven optimum needs no other bound: the child is not waited for."""
+    if side is None or result.status.value == "OPTIMAL":
+        return result
+    from planner.solvers.progress import report, report_result
+
+    report(phase="bound")
+    found = side.collect()
+    if found is None:
+        return result
+    result = result.with_bound(*found)
+    report_result(result.score, result.bound)
+    return result
 
 
 @_command(cls=_SolveCommand)
@@ -119,6 +137,14 @@ def solve(
     quiet: Annotated[
         bool, typer.Option("--quiet", "-q", help="No live status line on stderr.")
     ] = False,
+    bound: Annotated[
+        bool,
+        typer.Option(
+            "--bound/--no-bound",
+            help="Compute a proven upper bound (bound, gap) beside the solver, in a second "
+            "process with the same time limit.",
+        ),
+    ] = True,
 ) -> int:
     """Solve an instance and print the evaluator's summary.
 
@@ -137,10 +163,17 @@ def solve(
     inst = load_instance(instance)
     if not time_limit > 0:
         raise InputError(f"must be > 0, got {time_limit}", field="time_limit")
-    solver_s = _solver_seconds(time_limit, plot is not None)
-    with stop_on_interrupt() as interrupt, live_status(method, not quiet):
+    solver_s = max(0.05, _seconds_left(time_limit, plot is not None))
+    with (
+        SideBound(inst, time.time() + solver_s) if bound else nullcontext() as side,
+        stop_on_interrupt() as interrupt,
+        live_status(method, not quiet),
+    ):
         result = run_solve(inst, method, time_limit=solver_s, seed=seed, params=params)
-    _write_outputs(inst, result, output, plot, interrupt.requested)
+        # the file keeps the solver's own bound: the side bound depends on the clock
+        _write_outputs(inst, result, output, plot, interrupt.requested)
+        if not interrupt.requested:
+            result = _with_side_bound(result, side)
     _print_result(result, as_json)
     if interrupt.requested:
         print("interrupted: wrote the best plan found so far", file=sys.stderr)
@@ -194,7 +227,8 @@ def _print_result(result: SolveResult, as_json: bool) -> None:
     from planner.cli.tables import result_table
 
     if as_json:
-        print(json.dumps(result.evaluation.to_dict() | {"status": result.status.value}, indent=1))
+        extra = {"status": result.status.value, "bound": result.bound, "gap": result.gap}
+        print(json.dumps(result.evaluation.to_dict() | extra, indent=1))
         return
     console.print(result_table(result))
     for v in result.evaluation.violations:

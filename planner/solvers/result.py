@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from enum import StrEnum
 from typing import Any
 
@@ -76,6 +76,13 @@ class SolveResult:
         if self.bound is None or not math.isfinite(self.bound):
             return None
         return max(0.0, self.bound - self.score) / max(abs(self.bound), 1e-9)
+
+    def with_bound(self, bound: float, method: str) -> SolveResult:
+        """This result with a further proven upper bound: the tighter of the two is kept
+        (``info["bound_method"]`` names the one that gave it)."""
+        if self.bound is not None and self.bound <= bound:
+            return self
+        return replace(self, bound=bound, info={**self.info, "bound_method": method})
 
 
 def make_result(
