@@ -1,12 +1,15 @@
 """PettingZoo and Gymnasium interfaces to the drone-stop simulation.
 
 * :class:`DroneStopParallelEnv` (``rl.parallel_env``): one agent ``drone_i`` per drone,
-  ``Discrete`` actions, local observations, ``state()`` is the padded global state, and
-  ``infos[agent]["action_mask"]`` the allowed actions. A drone that is back at the truck
-  with nothing left to do, or lost, terminates and leaves ``agents``.
+  ``Discrete(n_actions)`` actions (or ``Box(-1, 1, (2,), float32)`` velocity commands with
+  ``EnvOptions(actions="continuous")``), local observations, ``state()`` is the padded global
+  state, and, for discrete actions, ``infos[agent]["action_mask"]`` the allowed actions
+  (continuous actions have no mask: their infos are empty dicts). A drone that is back at
+  the truck with nothing left to do, or lost, terminates and leaves ``agents``.
 * :class:`DroneStopEnv` (``gymnasium.make("TruckDrone/DroneStop-v0")``): the single-agent,
-  shared-controller view -- all drones at once through ``MultiDiscrete``, observation
-  ``(n_drones, local_size)``, reward the sum over drones.
+  shared-controller view -- all drones at once through ``MultiDiscrete`` (or
+  ``Box(-1, 1, (n_drones, 2), float32)``), observation ``(n_drones, local_size)``, reward the
+  sum over drones.
 
 Both draw a new layout from their seeded ``np_random`` at every reset (paper scenarios) and
 render to an RGB array with matplotlib (Agg).
@@ -29,6 +32,14 @@ from rl.sim.world import make_layout
 
 #: Bound of the observation boxes (observations lie well inside).
 OBS_BOUND = 5.0
+
+
+def drone_action_space(options: EnvOptions) -> spaces.Space[Any]:
+    """One drone's action space: ``Discrete(n_actions)``, or ``Box(-1, 1, (2,), float32)``
+    for continuous velocity commands (also the training VecEnv's slot action space)."""
+    if options.continuous:
+        return spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
+    return spaces.Discrete(options.n_actions)
 
 
 class _SimHolder:
@@ -115,7 +126,8 @@ class DroneStopParallelEnv(_SimHolder, ParallelEnv):  # type: ignore[misc]
         self._obs_space = spaces.Box(
             -OBS_BOUND, OBS_BOUND, (local_size(self.options),), dtype=np.float32
         )
-        self._act_space = spaces.Discrete(self.options.n_actions)
+        self._act_space = drone_action_space(self.options)
+        self._continuous = self.options.continuous
         self.state_space = spaces.Box(
             -OBS_BOUND, OBS_BOUND, (global_size(self.options),), dtype=np.float32
         )
@@ -125,7 +137,7 @@ class DroneStopParallelEnv(_SimHolder, ParallelEnv):  # type: ignore[misc]
         return self._obs_space
 
     def action_space(self, agent: str) -> spaces.Space[Any]:
-        """``Discrete(n_actions)`` for every drone."""
+        """``Discrete(n_actions)`` (or the continuous command box) for every drone."""
         return self._act_space
 
     def reset(
@@ -137,17 +149,22 @@ class DroneStopParallelEnv(_SimHolder, ParallelEnv):  # type: ignore[misc]
         obs, mask = self._obs(sim)
         return obs, self._infos(mask)
 
-    def _obs(self, sim: DroneSim) -> tuple[dict[str, np.ndarray], np.ndarray]:
-        """Observation rows of the live agents (views of one array) and their int8 masks."""
+    def _obs(self, sim: DroneSim) -> tuple[dict[str, np.ndarray], np.ndarray | None]:
+        """Observation rows of the live agents (views of one array) and their int8 masks
+        (None for continuous actions)."""
         if len(self.agents) == self.n_drones:
             obs = local_obs(sim)
         else:  # finished drones have left: observe only the others
             obs = local_obs(sim, rows=np.array([self._index[a] for a in self.agents]))
+        if self._continuous:
+            return dict(zip(self.agents, obs, strict=True)), None
         # The observation ends with the action mask (1.0 / 0.0): no second computation.
         mask = obs[:, obs.shape[1] - self.options.n_actions :].astype(np.int8)
         return dict(zip(self.agents, obs, strict=True)), mask
 
-    def _infos(self, mask: np.ndarray) -> dict[str, dict[str, Any]]:
+    def _infos(self, mask: np.ndarray | None) -> dict[str, dict[str, Any]]:
+        if mask is None:
+            return {a: {} for a in self.agents}
         return {a: {"action_mask": m} for a, m in zip(self.agents, mask, strict=True)}
 
     def state(self) -> np.ndarray:
@@ -168,9 +185,15 @@ class DroneStopParallelEnv(_SimHolder, ParallelEnv):  # type: ignore[misc]
         assert self.sim is not None, "call reset() first"
         sim = self.sim
         idx = self._index
-        act = np.zeros(self.n_drones, dtype=np.int64)
-        for agent, a in actions.items():
-            act[idx[agent]] = int(a)
+        act: np.ndarray
+        if self._continuous:
+            act = np.zeros((self.n_drones, 2))  # drones without a command hover
+            for agent, a in actions.items():
+                act[idx[agent]] = a
+        else:
+            act = np.zeros(self.n_drones, dtype=np.int64)
+            for agent, a in actions.items():
+                act[idx[agent]] = int(a)
         r, terminated, truncated = sim.step(act)
         ended = (sim.status >= DONE).tolist()  # DONE and LOST are the two last states
         obs, mask = self._obs(sim)
@@ -184,11 +207,13 @@ class DroneStopParallelEnv(_SimHolder, ParallelEnv):  # type: ignore[misc]
 
 
 class DroneStopEnv(_SimHolder, gymnasium.Env[np.ndarray, np.ndarray]):  # type: ignore[misc]
-    """The drone stop as one Gymnasium env controlling all drones (``MultiDiscrete``).
+    """The drone stop as one Gymnasium env controlling all drones.
 
-    The observation stacks every drone's local observation, ``(n_drones, local_size)``;
-    the reward is the sum of the drones' rewards. ``info["action_mask"]`` is ``(n, A)`` and
-    ``info["state"]`` the global state.
+    The action is ``MultiDiscrete([n_actions] * n_drones)``, or for continuous actions one
+    velocity command per drone, ``Box(-1, 1, (n_drones, 2), float32)``. The observation
+    stacks every drone's local observation, ``(n_drones, local_size)``; the reward is the
+    sum of the drones' rewards. ``info["action_mask"]`` is ``(n, A)`` (discrete actions only)
+    and ``info["state"]`` the global state.
     """
 
     def __init__(
@@ -203,7 +228,11 @@ class DroneStopEnv(_SimHolder, gymnasium.Env[np.ndarray, np.ndarray]):  # type: 
         self.observation_space = spaces.Box(
             -OBS_BOUND, OBS_BOUND, (self.n_drones, local_size(self.options)), dtype=np.float32
         )
-        self.action_space = spaces.MultiDiscrete([self.options.n_actions] * self.n_drones)
+        self.action_space: spaces.Space[Any] = (
+            spaces.Box(-1.0, 1.0, (self.n_drones, 2), dtype=np.float32)
+            if self.options.continuous
+            else spaces.MultiDiscrete([self.options.n_actions] * self.n_drones)
+        )
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -216,8 +245,10 @@ class DroneStopEnv(_SimHolder, gymnasium.Env[np.ndarray, np.ndarray]):  # type: 
 
     def _full_info(self, sim: DroneSim, obs: np.ndarray) -> dict[str, Any]:
         info = self._info(sim)
-        # The observation ends with the action mask (1.0 / 0.0): no second computation.
-        info["action_mask"] = obs[:, obs.shape[1] - self.options.n_actions :].astype(np.int8)
+        if not self.options.continuous:
+            # The observation ends with the action mask (1.0 / 0.0): no second computation.
+            na = self.options.n_actions
+            info["action_mask"] = obs[:, obs.shape[1] - na :].astype(np.int8)
         info["state"] = global_state(sim)
         return info
 

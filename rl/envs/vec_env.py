@@ -10,7 +10,10 @@ per agent, so this small adapter does it directly:
   and ``TimeLimit.truncated`` (True only for a time-limit end), and the copy resets;
 * the ``episode`` info (team return ``r``, length ``l``) is written once per copy, in its
   first slot, so SB3 counts episodes per environment, not per agent;
-* ``seed(s)`` seeds copy ``i`` with ``s + i`` at the next reset.
+* ``seed(s)`` seeds copy ``i`` with ``s + i`` at the next reset;
+* a slot's action is an index in ``Discrete(n_actions)``, or with
+  ``EnvOptions(actions="continuous")`` a velocity command in ``Box(-1, 1, (2,), float32)``
+  (``step_async`` then takes ``(num_envs, 2)``).
 """
 
 from __future__ import annotations
@@ -22,6 +25,7 @@ import numpy as np
 from gymnasium import spaces
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices
 
+from rl.envs.drone_stop import drone_action_space
 from rl.sim.config import EnvOptions, Scenario
 from rl.sim.drone_sim import DroneSim
 from rl.sim.observations import global_size, local_size, slot_obs
@@ -52,12 +56,16 @@ class DroneVecEnv(VecEnv):
         dim = self.local_dim + global_size(options)
         self.render_mode = None
         obs_space = spaces.Box(-OBS_BOUND, OBS_BOUND, (dim,), dtype=np.float32)
-        super().__init__(int(self.offsets[-1]), obs_space, spaces.Discrete(options.n_actions))
+        super().__init__(int(self.offsets[-1]), obs_space, drone_action_space(options))
         self._rngs = [np.random.default_rng(seed + i) for i in range(len(self.scenarios))]
         self._pending: list[int | None] = [None] * len(self.scenarios)
         self.sims: list[DroneSim] = []
         self._returns = np.zeros(len(self.scenarios))
-        self._actions = np.zeros(self.num_envs, dtype=np.int64)
+        self._continuous = options.continuous
+        self._act_shape: tuple[int, ...] = (
+            (self.num_envs, 2) if self._continuous else (self.num_envs,)
+        )
+        self._actions = np.zeros(self._act_shape, dtype=float if self._continuous else np.int64)
         # Every copy writes its slots' observations in place (one kernel call each).
         self._buf = np.zeros((self.num_envs, dim), dtype=np.float32)
 
@@ -90,8 +98,9 @@ class DroneVecEnv(VecEnv):
         return self._buf.copy()
 
     def step_async(self, actions: np.ndarray) -> None:
-        """Store one action per slot."""
-        self._actions = np.asarray(actions).astype(np.int64).reshape(self.num_envs)
+        """Store one action per slot (``(num_envs,)`` indices or ``(num_envs, 2)`` commands)."""
+        dtype = np.float64 if self._continuous else np.int64
+        self._actions = np.asarray(actions).astype(dtype).reshape(self._act_shape)
 
     def step_wait(self) -> Any:
         """Step every copy; see the module docstring for dones and infos."""

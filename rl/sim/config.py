@@ -22,7 +22,10 @@ from typing import Literal
 from planner.model.errors import InputError
 from planner.model.instance import DroneSpec, Point
 
-ActionSet = Literal["4dir", "8dir"]
+ActionSet = Literal["4dir", "8dir", "continuous"]
+#: The valid values of :attr:`EnvOptions.actions` and :attr:`EnvOptions.dynamics`.
+ACTION_SETS: tuple[str, ...] = ("4dir", "8dir", "continuous")
+DYNAMICS: tuple[str, ...] = ("kinematic", "damped")
 Dynamics = Literal["kinematic", "damped"]
 
 
@@ -77,13 +80,17 @@ class EnvOptions:
     dt_s
         Seconds per step.
     actions
-        ``"8dir"`` (9 actions: hover + 8 compass directions, the default) or ``"4dir"``
-        (the paper's forward/backward/left/right + hover).
+        ``"8dir"`` (9 actions: hover + 8 compass directions, the default), ``"4dir"``
+        (the paper's forward/backward/left/right + hover) or ``"continuous"`` (a velocity
+        command ``a`` in ``Box(-1, 1, (2,))`` per drone: ``speed * a``, its norm clipped
+        to the speed; the zero command hovers, a non-finite one is treated as hover).
     dynamics
-        ``"kinematic"`` (constant speed in the chosen direction, the default) or ``"damped"``
-        (MPE-style: the action is an acceleration, velocity is damped).
+        ``"kinematic"`` (the drone flies the commanded velocity this step, the default) or
+        ``"damped"`` (MPE-style: ``v <- (1 - damping) v + damping * speed * command``, then
+        clipped to the speed).
     action_mask
-        Whether the policy is told to mask moves that would enter an obstacle.
+        Whether the policy is told to mask moves that would enter an obstacle (discrete
+        action sets only: a continuous observation has no mask block).
     delivery_km
         A drone delivers when its move passes within this distance of the customer.
     dock_km
@@ -92,6 +99,8 @@ class EnvOptions:
         Size of the agent-centric observation.
     max_drones, max_customers
         Padding of the centralised critic's global state.
+    damping
+        Velocity blend of the damped dynamics, in ``(0, 1]``.
     reward
         The reward weights.
     """
@@ -115,6 +124,22 @@ class EnvOptions:
         # the sensors look along the compass directions of the 8-direction action set
         if not 0 <= self.n_rays <= 8:
             raise InputError("must be between 0 and 8", field="n_rays", id="EnvOptions")
+        if self.actions not in ACTION_SETS:
+            raise InputError(
+                f"unknown action set (choose {', '.join(ACTION_SETS)})",
+                field="actions",
+                id="EnvOptions",
+            )
+        if self.dynamics not in DYNAMICS:
+            raise InputError(
+                f"unknown dynamics (choose {', '.join(DYNAMICS)})",
+                field="dynamics",
+                id="EnvOptions",
+            )
+        if not 0.0 < self.damping <= 1.0:
+            raise InputError("must be in (0, 1]", field="damping", id="EnvOptions")
+        if not self.dt_s > 0.0:
+            raise InputError("must be > 0", field="dt_s", id="EnvOptions")
 
     @property
     def dt_min(self) -> float:
@@ -122,9 +147,20 @@ class EnvOptions:
         return self.dt_s / 60.0
 
     @property
+    def continuous(self) -> bool:
+        """Whether each drone takes a continuous velocity command (``actions="continuous"``)."""
+        return self.actions == "continuous"
+
+    @property
     def n_actions(self) -> int:
-        """Number of discrete actions per drone (9 or 5)."""
-        return 9 if self.actions == "8dir" else 5
+        """Number of discrete actions per drone (9 or 5), which is also the length of the
+        observation's action-mask block; 0 for continuous actions (no mask block)."""
+        return {"8dir": 9, "4dir": 5}.get(self.actions, 0)
+
+    @property
+    def action_dim(self) -> int:
+        """Length of one drone's continuous command (2); 0 for the discrete action sets."""
+        return 2 if self.continuous else 0
 
 
 @dataclass(frozen=True)

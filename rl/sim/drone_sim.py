@@ -127,7 +127,8 @@ class DroneSim:
         self.step_km = self.params.step_km
         self.battery_steps = self.params.battery_steps
         self.load_steps = self.params.load_steps
-        self.dirs = np.ascontiguousarray(DIRECTIONS[: options.n_actions])
+        #: The discrete action directions (only the hover row for continuous commands).
+        self.dirs = np.ascontiguousarray(DIRECTIONS[: max(options.n_actions, 1)])
         self.shortest_min = 2.0 * self.geo.tt[-1, :c] / spec.speed_kmh * 60.0
         self.t = 0
         self.pos = np.repeat(truck[None], n, axis=0)
@@ -142,7 +143,10 @@ class DroneSim:
         self.in_contact = np.zeros((n, n), dtype=bool)
         self.G = np.empty((n, c + 1))
         self.W = np.empty((n, c + 1, 2))
-        self.move_ok = np.empty((n, len(self.dirs)), dtype=bool)
+        #: Which discrete moves stay clear of the obstacles; no column for continuous commands.
+        self.move_ok = np.empty((n, options.n_actions), dtype=bool)
+        # The step kernel's unused action argument (commands when discrete, indices when not).
+        self._no_cmd, self._no_act = np.zeros((n, 2)), np.zeros(n, dtype=np.int64)
         self._gpos = np.full((n, 2), np.nan)  # where G, W, move_ok were last computed
         self.stats = Stats()
         self.current: list[FlightRecord | None] = [None] * n
@@ -193,17 +197,24 @@ class DroneSim:
         Parameters
         ----------
         actions
-            ``(N,)`` action index per drone (ignored for drones not at READY/FLYING).
+            Discrete action sets: ``(N,)`` action index per drone. Continuous: ``(N, 2)``
+            velocity commands (any float array; norms above 1 are scaled to 1, non-finite
+            rows hover). Ignored for drones not at READY/FLYING.
 
         Returns
         -------
         rewards, terminated, truncated
         """
-        a = np.asarray(actions).astype(np.int64, copy=False).reshape(self.n)
+        if self.opt.continuous:
+            cmd = np.ascontiguousarray(actions, dtype=np.float64).reshape(self.n, 2)
+            a = self._no_act
+        else:
+            a = np.asarray(actions).astype(np.int64, copy=False).reshape(self.n)
+            cmd = self._no_cmd
         self.t += 1
         par, ipar = self.params
         r, terminated, truncated, launch, lx, ly, counts = ks.step(
-            a, self.t, par, ipar, self.dirs, self._state, self._world, self.obstacles.geom,
+            a, cmd, self.t, par, ipar, self.dirs, self._state, self._world, self.obstacles.geom,
             self._events,
         )  # fmt: skip
         st = self.stats

@@ -13,7 +13,14 @@ Local observation of drone ``i`` (:func:`local_size` floats, all roughly in ``[-
 * the ``M`` nearest other airborne drones, 6 each: present, offset / 0.5 km (clipped, 2),
   ``d / (d + 0.2 km)``, relative velocity / speed (2);
 * ``n_rays`` obstacle range sensors in the compass directions, distance / ``ray_km``;
-* the action mask (1 = allowed), one per action.
+* the action mask (1 = allowed), one per discrete action; continuous actions
+  (``EnvOptions(actions="continuous")``) have no mask block, so their observation ends with
+  the sensors (``EnvOptions.n_actions`` is 0 then).
+
+With the defaults (K = 5, M = 4, 8 rays) that is 90 floats plus the mask: 99 for ``"8dir"``,
+95 for ``"4dir"``, 90 for ``"continuous"``. A continuous policy steers with the waypoint
+directions: flying the target's waypoint direction at full speed follows the exact
+obstacle-avoiding shortest path.
 
 Customer and drone counts only change how many slots are ``present``, so one policy flies any
 number of drones and customers. The global state (centralised critic only) lists every drone
@@ -97,7 +104,10 @@ def _prepared(sim: DroneSim) -> tuple[Any, ...]:
 
 
 def action_mask(sim: DroneSim) -> np.ndarray:
-    """``(N, A)`` allowed actions: hover always; moves that do not enter an obstacle."""
+    """``(N, A)`` allowed actions: hover always; moves that do not enter an obstacle.
+
+    ``(N, 0)`` for continuous actions.
+    """
     mask = sim.move_ok.copy()
     idle = ~((sim.status == READY) | (sim.status == FLYING))
     mask[idle, 1:] = False

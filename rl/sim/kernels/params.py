@@ -73,7 +73,8 @@ K_CUST = 4  #: customers in the local observation
 M_DRONES = 5  #: other drones in the local observation
 MAX_DRONES = 6  #: drones in the padded global state
 MAX_CUST = 7  #: customers in the padded global state
-N_IPAR = 8
+CONTINUOUS = 8  #: 1 for continuous velocity commands, 0 for a discrete action set
+N_IPAR = 9
 
 
 class KernelParams(NamedTuple):
@@ -137,4 +138,5 @@ def pack(layout: Layout, options: EnvOptions) -> KernelParams:
     ipar[M_DRONES] = options.m_drones
     ipar[MAX_DRONES] = options.max_drones
     ipar[MAX_CUST] = options.max_customers
+    ipar[CONTINUOUS] = int(options.actions == "continuous")
     return KernelParams(par, ipar)

@@ -25,6 +25,7 @@ from rl.sim.kernels.events import collisions, deliver, dock, drain_batteries
 from rl.sim.kernels.geometry import enters, geodesic_row, segments_from
 from rl.sim.kernels.params import (
     BATTERY_STEPS,
+    CONTINUOUS,
     DAMPED,
     DAMPING,
     DOCK_KM,
@@ -123,23 +124,28 @@ def refresh(
 
     They depend on the position only, so a drone still where it was at its last refresh
     (``gpos``: parked, loading, lost, hovering) keeps its rows; the others are recomputed.
+    With continuous actions ``move_ok`` has no column (and ``dirs`` only the hover row):
+    only the geodesics are computed.
     """
-    nv, na = gverts.shape[0], dirs.shape[0]
+    nv, na = gverts.shape[0], move_ok.shape[1]
     vis, d_v = np.empty(nv, dtype=np.int64), np.empty(nv)
     blocked_v, blocked_t = np.empty(nv, dtype=np.bool_), np.empty(targets.shape[0], dtype=np.bool_)
-    cand, blocked = np.empty((na - 1, 2)), np.empty(na - 1, dtype=np.bool_)
+    nc = max(na - 1, 0)
+    cand, blocked = np.empty((nc, 2)), np.empty(nc, dtype=np.bool_)
     for i in range(pos.shape[0]):
         px, py = pos[i, 0], pos[i, 1]
         if px == gpos[i, 0] and py == gpos[i, 1]:
             continue
         geodesic_row(px, py, targets, gverts, tv, geom, g[i], w[i], vis, d_v, blocked_v, blocked_t)
+        gpos[i, 0], gpos[i, 1] = px, py
+        if na == 0:
+            continue
         for j in range(1, na):
             cand[j - 1, 0], cand[j - 1, 1] = px + dirs[j, 0] * step_km, py + dirs[j, 1] * step_km
         segments_from(px, py, cand, geom, blocked)
         move_ok[i, 0] = True
         for j in range(1, na):
             move_ok[i, j] = not blocked[j - 1]
-        gpos[i, 0], gpos[i, 1] = px, py
 
 
 @njit(cache=True, inline="always")
@@ -167,6 +173,37 @@ def _launch(actions: np.ndarray, status: np.ndarray, load_left: np.ndarray, na: 
     for i in range(n):
         movers[i] = status[i] == FLYING or i == launch
     return a, launch, movers
+
+
+@njit(cache=True, inline="always")
+def _launch_continuous(cmd: np.ndarray, status: np.ndarray, load_left: np.ndarray) -> tuple:  # type: ignore[type-arg]
+    """:func:`_launch` for velocity commands: ``(unit-clipped commands, launch, movers)``.
+
+    A command whose norm exceeds 1 is scaled to unit length, a non-finite one is hover
+    (zero), and a READY drone "moves" when its command is not zero.
+    """
+    n = cmd.shape[0]
+    u = np.zeros((n, 2))
+    for i in range(n):
+        cx, cy = cmd[i, 0], cmd[i, 1]
+        if math.isfinite(cx) and math.isfinite(cy):
+            norm = math.hypot(cx, cy)
+            if norm > 1.0:
+                cx, cy = cx / norm, cy / norm
+            u[i, 0], u[i, 1] = cx, cy
+        if status[i] == LOADING:
+            load_left[i] -= 1
+    launch = -1
+    for i in range(n):
+        if status[i] == READY and (u[i, 0] != 0.0 or u[i, 1] != 0.0):
+            if launch < 0:
+                launch = i
+            else:
+                u[i, 0], u[i, 1] = 0.0, 0.0
+    movers = np.zeros(n, dtype=np.bool_)
+    for i in range(n):
+        movers[i] = status[i] == FLYING or i == launch
+    return u, launch, movers
 
 
 @njit(cache=True, inline="always")
@@ -219,6 +256,56 @@ def _move(
 
 
 @njit(cache=True, inline="always")
+def _move_continuous(
+    u: np.ndarray,
+    movers: np.ndarray,
+    old: np.ndarray,
+    vel: np.ndarray,
+    damped: bool,
+    step_km: float,
+    dt: float,
+    k_damp: float,
+    w_obstacle: float,
+    geom: tuple,  # type: ignore[type-arg]
+    r: np.ndarray,
+) -> tuple:  # type: ignore[type-arg]
+    """:func:`_move` for the unit-clipped velocity commands ``u``.
+
+    Kinematic: the move is ``u * step_km``. Damped: ``v <- (1 - k) v + k * speed * u``,
+    clipped to the speed, and the move is ``v * dt``. A move whose segment enters an
+    obstacle interior is blocked (the drone stays, its velocity drops to zero), as in the
+    discrete action sets. Returns ``(new positions, blocked moves)``.
+    """
+    n = old.shape[0]
+    speed = step_km / dt
+    new = np.empty((n, 2))
+    n_blocked = 0
+    for i in range(n):
+        if damped:
+            vx = (1.0 - k_damp) * vel[i, 0] + k_damp * speed * u[i, 0]
+            vy = (1.0 - k_damp) * vel[i, 1] + k_damp * speed * u[i, 1]
+            norm = math.hypot(vx, vy)
+            if norm > speed:
+                vx, vy = vx / norm * speed, vy / norm * speed
+            mx, my = vx * dt, vy * dt
+        else:
+            mx, my = u[i, 0] * step_km, u[i, 1] * step_km
+            vx, vy = mx / dt, my / dt
+        if not movers[i]:
+            mx, my, vx, vy = 0.0, 0.0, 0.0, 0.0
+        blocked = (mx != 0.0 or my != 0.0) and enters(
+            old[i, 0], old[i, 1], old[i, 0] + mx, old[i, 1] + my, geom
+        )
+        if blocked:
+            mx, my, vx, vy = 0.0, 0.0, 0.0, 0.0
+            r[i] -= w_obstacle
+            n_blocked += 1
+        new[i, 0], new[i, 1] = old[i, 0] + mx, old[i, 1] + my
+        vel[i, 0], vel[i, 1] = vx, vy
+    return new, n_blocked
+
+
+@njit(cache=True, inline="always")
 def _episode_end(status: np.ndarray, truncate: bool, w_unreturned: float, r: np.ndarray) -> tuple:  # type: ignore[type-arg]
     """``(terminated, truncated)``; at truncation drones still away pay ``w_unreturned``."""
     terminated = True
@@ -235,6 +322,7 @@ def _episode_end(status: np.ndarray, truncate: bool, w_unreturned: float, r: np.
 @njit(cache=True)
 def step(
     actions: np.ndarray,
+    cmd: np.ndarray,
     t: int,
     par: np.ndarray,
     ipar: np.ndarray,
@@ -245,6 +333,9 @@ def step(
     events: tuple,  # type: ignore[type-arg]
 ) -> tuple:  # type: ignore[type-arg]
     """One step of every drone (``t`` is the step being completed, already incremented).
+
+    ``actions`` (int, ``(N,)``) are read for a discrete action set, ``cmd`` (float,
+    ``(N, 2)``) for continuous velocity commands (``ipar[CONTINUOUS]``); the other is ignored.
 
     ``state`` = (pos, vel, battery, carrying, status, load_left, served, served_by,
     served_min, in_contact, g, w, move_ok, phi, gpos), mutated in place; ``world`` = (customers,
@@ -265,12 +356,19 @@ def step(
     ev_cust, ev_closest, _, ev_dock, ev_lost, _ = events
     n = pos.shape[0]
     r = np.zeros(n)
-    a, launch, movers = _launch(actions, status, load_left, dirs.shape[0])
     old = pos.copy()
-    new, n_blocked = _move(
-        a, movers, old, vel, move_ok, dirs, ipar[DAMPED] != 0, par[STEP_KM], par[DT_MIN],
-        par[DAMPING], par[W_OBSTACLE], geom, r,
-    )  # fmt: skip
+    if ipar[CONTINUOUS] != 0:
+        u, launch, movers = _launch_continuous(cmd, status, load_left)
+        new, n_blocked = _move_continuous(
+            u, movers, old, vel, ipar[DAMPED] != 0, par[STEP_KM], par[DT_MIN], par[DAMPING],
+            par[W_OBSTACLE], geom, r,
+        )  # fmt: skip
+    else:
+        a, launch, movers = _launch(actions, status, load_left, dirs.shape[0])
+        new, n_blocked = _move(
+            a, movers, old, vel, move_ok, dirs, ipar[DAMPED] != 0, par[STEP_KM], par[DT_MIN],
+            par[DAMPING], par[W_OBSTACLE], geom, r,
+        )  # fmt: skip
     if launch >= 0:
         status[launch] = FLYING
     flying = status == FLYING

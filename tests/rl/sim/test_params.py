@@ -51,7 +51,7 @@ def test_each_slot_holds_its_option() -> None:
     want_ipar = {
         kp.DAMPED: 1, kp.BATTERY_STEPS: round(spec.max_flight_min / OPTIONS.dt_min),
         kp.LOAD_STEPS: round(spec.handling_min / OPTIONS.dt_min), kp.MAX_STEPS: layout.max_steps,
-        kp.K_CUST: 3, kp.M_DRONES: 2, kp.MAX_DRONES: 9, kp.MAX_CUST: 21,
+        kp.K_CUST: 3, kp.M_DRONES: 2, kp.MAX_DRONES: 9, kp.MAX_CUST: 21, kp.CONTINUOUS: 0,
     }  # fmt: skip
     assert sorted(want_ipar) == list(range(kp.N_IPAR))
     for i, v in want_ipar.items():
