@@ -34,7 +34,9 @@ from planner.solvers.mip.candidates import (
     plan_score,
 )
 from planner.solvers.mip.cpsat import make_solver, solve_stoppable
+from planner.solvers.mip.cuts import add_subset_cuts
 from planner.solvers.mip.model import MipModel
+from planner.solvers.mip.subsets import SubsetBound, slack, subset_bound
 from planner.solvers.params import above, at_least, parse_params
 from planner.solvers.progress import report as report_progress
 from planner.solvers.result import SolveResult, make_result
@@ -67,6 +69,10 @@ class MipParams:
         Candidate mode; ``None`` chooses it (Pareto schedules first, then one per
         duration under a binding balance). ``False`` alone is inexact under a binding
         balance and for tests only.
+    subsets
+        Run the exact subset DP first (one or two trucks, at most 14 parking points):
+        it proves the optimum when the best plan without balance is balanced, and
+        otherwise gives CP-SAT its bound and split no-goods (``docs/mip.md``).
     """
 
     workers: int = WORKERS
@@ -75,6 +81,7 @@ class MipParams:
     polish_cap: int = POLISH_CAP
     log: bool = False
     same_duration: bool | None = None
+    subsets: bool = True
 
     def __post_init__(self) -> None:
         at_least("workers", self.workers, 1)
@@ -117,13 +124,14 @@ def solve_mip(
     run = _Run(data, seed, opts, budget)
     info: dict[str, Any] = {}
     relax = run.solve_phases(greedy, info)
-    bound: float | None = relax if run.cp_bound is None else min(relax, run.cp_bound)
+    bound: float | None = min(b for b in (relax, run.cp_bound, run.dp_bound) if b is not None)
     if bound is not None and not math.isfinite(bound):
         bound = None
     if run.proven and run.best is not None:
         bound = run.best[0]
     info["cp_bound"] = run.cp_bound
     info["relaxation_bound"] = relax
+    info["subset_bound"] = run.dp_bound
     common: dict[str, Any] = {"method": "mip", "seed": seed, "started": budget, "info": info}
     if run.best is None:
         return make_result(
@@ -150,6 +158,8 @@ class _Run:
         self.data, self.seed, self.opts, self.budget = data, seed, opts, budget
         self.best: Best | None = None
         self.cp_bound: float | None = None
+        self.dp_bound: float | None = None
+        self.subsets: SubsetBound | None = None
         self.proven = self.infeasible = False
         self.upper: tuple[float, float] | None = None  # (scaled objective cap, its scale)
 
@@ -170,6 +180,8 @@ class _Run:
             return math.inf
         relax = relaxation_bound(data, cands)
         self.offer_greedy(cands, greedy)
+        if self.opts.subsets and self.run_subsets(cands, info):
+            return relax
         for i, same in enumerate(phases):
             if i:
                 try:
@@ -188,6 +200,26 @@ class _Run:
             if done or self.budget.left() <= MIN_SOLVE_S:
                 break
         return relax
+
+    def run_subsets(self, cands: Candidates, info: dict[str, Any]) -> bool:
+        """The subset DP (:mod:`~.subsets`); True when it proved the optimum."""
+        t0 = self.budget.elapsed()
+        sub = subset_bound(self.data, cands, self.budget)
+        if sub is None:
+            return False
+        self.subsets = sub
+        self.dp_bound = sub.bound + slack(sub.bound)
+        report_progress(bound=self.dp_bound)
+        if sub.plan is not None:
+            self.offer(cands, sub.plan)
+        self.proven = self.best is not None and self.best[0] >= sub.bound - slack(sub.bound)
+        info["subsets"] = {
+            "labels": sub.labels,
+            "bound": sub.bound,
+            "proved": bool(self.proven),
+            "seconds": round(self.budget.elapsed() - t0, 3),
+        }
+        return self.proven
 
     def offer(self, cands: Candidates, plan: Plan) -> None:
         score, ok = plan_score(self.data, cands, plan)
@@ -225,6 +257,9 @@ class _Run:
         hint = self.hint_plan(cands)
         if self.opts.hint and hint is not None:
             model.hint(hint)
+        if self.subsets is not None:
+            incumbent = None if self.best is None else self.best[0]
+            info["forbidden_splits"] = add_subset_cuts(model, self.subsets, incumbent)
         if self.upper is not None and self.upper[1] == model.k * model.scale:
             # phase 1's bound, widened by the rounding error of both models
             width = math.ceil(2 * model.eps * model.k * model.scale) + 1

@@ -1,0 +1,48 @@
+"""Cuts from the subset DP (:mod:`planner.solvers.mip.subsets`) for the CP-SAT model.
+
+When the DP's best plan misses the time balance, CP-SAT still has to prove the optimum,
+but it need not search where the DP already knows the answer:
+
+- a **cap**: the objective is at most the DP's bound (the optimum without balance), in the
+  model's integers, widened by the model's rounding error ``eps`` and the DP's slack;
+- **split no-goods** (two trucks): every split ``S`` of the parking points between the
+  trucks whose partition bound is at most the incumbent's score (plus the slack) holds
+  no better plan, so its assignment ``x`` is forbidden (one clause of ``P`` literals).
+
+Both only remove plans that score no more than the bound or the incumbent, so an
+INFEASIBLE or OPTIMAL answer of the cut model still proves the incumbent (or the
+model's optimum) optimal within the slack.
+"""
+
+from __future__ import annotations
+
+import math
+
+from planner.solvers.mip.model import MipModel
+from planner.solvers.mip.subsets import SubsetBound, slack
+
+
+def add_subset_cuts(model: MipModel, sub: SubsetBound, incumbent: float | None) -> int:
+    """Add the cap and the split no-goods to ``model``; returns how many splits it forbade.
+
+    Parameters
+    ----------
+    model
+        A model built on candidates for which the DP ran (any exact set).
+    sub
+        The DP's result.
+    incumbent
+        The best float-feasible score so far, ``None`` when there is none.
+    """
+    scale = model.k * model.scale
+    cap = (sub.bound + slack(sub.bound) + model.eps + model.flight_const) * scale
+    model.model.add(model.objective <= math.ceil(cap) + 1)
+    if incumbent is None or not sub.partition_bounds:
+        return 0
+    x0 = model.x[0]
+    forbidden = 0
+    for mask, bound in sub.partition_bounds.items():
+        if bound <= incumbent + slack(incumbent):
+            model.model.add_bool_or([~x0[p] if mask >> p & 1 else x0[p] for p in range(len(x0))])
+            forbidden += 1
+    return forbidden
