@@ -27,7 +27,9 @@ class Controller(Protocol):
 
 
 class RandomController:
-    """Uniformly random actions (the paper's lower bound)."""
+    """Uniformly random actions (the paper's lower bound): a uniform index of the discrete
+    action set, or a command drawn uniformly from the box ``[-1, 1]^2`` for continuous
+    actions."""
 
     name = "random"
 
@@ -40,6 +42,8 @@ class RandomController:
 
     def actions(self, sim: DroneSim) -> np.ndarray:
         """One action per drone for the current state of ``sim``."""
+        if sim.opt.continuous:
+            return self._rng.uniform(-1.0, 1.0, size=(sim.n, 2))
         return self._rng.integers(0, len(sim.dirs), size=sim.n)
 
 
@@ -48,9 +52,13 @@ class ScriptedController:
 
     Customers are assigned to drones by LPT on their round-trip times (or by the scenario's
     forced assignment); each drone serves its queue shortest-first, flying the shortest
-    path of :class:`planner.model.geometry.FlightGeometry` out and back. Every step it takes the
-    allowed move that brings it closest to its next waypoint, plus a penalty for coming
-    within ``separation_km`` of another airborne drone.
+    path of :class:`planner.model.geometry.FlightGeometry` out and back.
+
+    Discrete actions: every step it takes the allowed move that brings it closest to its
+    next waypoint, plus a penalty for coming within ``separation_km`` of another airborne
+    drone. Continuous actions: it flies the waypoint direction of the exact shortest path
+    to its target (``sim.W``, what the observation shows) at full speed; with damped
+    dynamics the command is the one that makes the next velocity that (clipped to the box).
     """
 
     name = "scripted"
@@ -100,8 +108,29 @@ class ScriptedController:
             self.home[i] = self.geo.shortest_path(here, truck)[1]
         return self.home[i]
 
+    def _commands(self, sim: DroneSim) -> np.ndarray:
+        """Continuous commands: full speed along the target's geodesic waypoint direction."""
+        cmd = np.zeros((sim.n, 2))
+        c = sim.c
+        for i in range(sim.n):
+            if sim.status[i] not in (READY, FLYING):
+                continue
+            target = c
+            if sim.carrying[i]:
+                target = next((k for k in self.queues[i] if not sim.served[k]), c)
+            cmd[i] = sim.W[i, target]
+        if sim.opt.dynamics == "damped":  # aim the next velocity, not the acceleration
+            k = sim.opt.damping
+            speed = sim.step_km / sim.opt.dt_min
+            cmd = (cmd - (1.0 - k) * sim.vel / speed) / k
+            norm = np.maximum(np.hypot(cmd[:, 0], cmd[:, 1]), 1.0)
+            cmd /= norm[:, None]
+        return cmd
+
     def actions(self, sim: DroneSim) -> np.ndarray:
         """One action per drone for the current state of ``sim``."""
+        if sim.opt.continuous:
+            return self._commands(sim)
         n = sim.n
         act = np.zeros(n, dtype=int)
         mask = action_mask(sim)
