@@ -2,24 +2,33 @@
 
 The main CLI calls :func:`register` on its Typer app. Bad input raises
 :class:`planner.model.errors.InputError`, which the main CLI turns into exit status 2.
+``planner train --algo mappo|ippo`` runs the PPO path (:mod:`rl.training.train`, central or
+local critic), ``--algo matd3|maddpg`` the off-policy learners (:mod:`rl.offpolicy.train`).
+Everything heavy (torch, SB3, TorchRL, numba) is imported inside the commands, so that
+importing the CLI stays light.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 
 from planner.model.errors import InputError
 from rl.sim.config import PAPER_SCENARIOS
 
-EVAL_METHODS = ("ppo", "ippo", "scripted", "random")
+EVAL_METHODS = ("mappo", "ippo", "matd3", "maddpg", "scripted", "random")
+ALGOS = ("mappo", "ippo", "matd3", "maddpg")
+#: The PPO path's critic for each PPO algorithm (``--critic`` is the older spelling).
+PPO_CRITIC = {"mappo": "central", "ippo": "local"}
+DEVICES = ("cpu", "cuda", "auto")
 
 
 def default_policy_path(scenario: str, critic: str = "central") -> Path | None:
-    """The shipped policy used for ``scenario``.
+    """The shipped PPO policy used for ``scenario``.
 
     Central critic: ``paper-s`` for paper-s, ``mixed`` otherwise. Local critic (IPPO):
     ``<that>-ippo`` when shipped, else ``paper-s-ippo``.
@@ -38,6 +47,41 @@ def default_policy_path(scenario: str, critic: str = "central") -> Path | None:
     return None
 
 
+def default_offpolicy_path(scenario: str, algo: str) -> Path | None:
+    """The shipped MATD3 / MADDPG actor for ``scenario`` (``<base>-<algo>.pt``), if any."""
+    from rl.agents.files import POLICY_DIR
+
+    base = "paper-s" if scenario == "paper-s" else "mixed"
+    for name in (f"{base}-{algo}", f"mixed-{algo}", f"paper-s-{algo}"):
+        p = POLICY_DIR / f"{name}.pt"
+        if p.exists():
+            return p
+    return None
+
+
+def _controller(method: str, scenario: str, given: str | None) -> tuple[Any, Any] | None:
+    """``(controller, options)`` for a learned ``method``; None when it has no policy."""
+    from rl.agents.scripted import PolicyController
+
+    if method in PPO_CRITIC:
+        from rl.agents.policy import load_policy
+
+        path = Path(given) if given else default_policy_path(scenario, PPO_CRITIC[method])
+        if path is None:
+            return None
+        pol: Any = load_policy(path)
+        label = "mappo central critic" if method == "mappo" else "ippo local critic"
+    else:
+        from rl.offpolicy.policy import load_offpolicy
+
+        path = Path(given) if given else default_offpolicy_path(scenario, method)
+        if path is None:
+            return None
+        pol = load_offpolicy(path)
+        label = f"{method} centralised critic"
+    return PolicyController(pol, f"{label} [{path.stem}]"), pol.options
+
+
 def run_eval(
     scenario: str,
     episodes: int,
@@ -45,15 +89,15 @@ def run_eval(
     ippo_policy: str | None = None,
     seed: int | None = None,
     methods: tuple[str, ...] = EVAL_METHODS,
+    matd3_policy: str | None = None,
+    maddpg_policy: str | None = None,
 ) -> list[dict[str, object]]:
-    """Evaluate the methods on ``scenario``: JSON-ready rows (:mod:`rl.evaluation.tables`)."""
-    from rl.agents.policy import load_policy
-    from rl.agents.scripted import (
-        Controller,
-        PolicyController,
-        RandomController,
-        ScriptedController,
-    )
+    """Evaluate the methods on ``scenario``: JSON-ready rows (:mod:`rl.evaluation.tables`).
+
+    A learned method (``mappo``, ``ippo``, ``matd3``, ``maddpg``) gets a row when its policy
+    is given or shipped; ``scripted`` and ``random`` always do.
+    """
+    from rl.agents.scripted import Controller, RandomController, ScriptedController
     from rl.evaluation.tables import EVAL_SEED, evaluate_controller
 
     if scenario not in PAPER_SCENARIOS:
@@ -62,23 +106,17 @@ def run_eval(
         )
     if episodes < 1:
         raise InputError("must be >= 1", field="episodes", id=str(episodes))
+    given = {"mappo": policy, "ippo": ippo_policy, "matd3": matd3_policy,
+             "maddpg": maddpg_policy}  # fmt: skip
     rows = []
     for method in methods:
         ctl: Controller
         options = None
-        if method in ("ppo", "ippo"):
-            given = policy if method == "ppo" else ippo_policy
-            path = (
-                Path(given)
-                if given
-                else default_policy_path(scenario, "central" if method == "ppo" else "local")
-            )
-            if path is None:
+        if method in given:
+            found = _controller(method, scenario, given[method])
+            if found is None:
                 continue
-            pol = load_policy(path)
-            options = pol.options
-            label = "shared-ppo central critic" if method == "ppo" else "ippo local critic"
-            ctl = PolicyController(pol, f"{label} [{path.stem}]")
+            ctl, options = found
         elif method == "scripted":
             ctl = ScriptedController()
         else:
@@ -88,6 +126,73 @@ def run_eval(
         )
         rows.append(row)
     return [r.to_dict() for r in rows]
+
+
+def resolve_algo(algo: str, critic: str | None) -> str:
+    """The algorithm of ``--algo`` and the older ``--critic`` (``--critic local`` = ippo).
+
+    Raises
+    ------
+    planner.model.errors.InputError
+        Unknown algorithm or critic, or a critic that contradicts the algorithm.
+    """
+    if algo not in ALGOS:
+        raise InputError(f"unknown algorithm (choose {', '.join(ALGOS)})", field="algo", id=algo)
+    if critic is None:
+        return algo
+    if critic not in ("central", "local"):
+        raise InputError("must be 'central' or 'local'", field="critic", id=critic)
+    if algo == "mappo" and critic == "local":
+        return "ippo"
+    # ippo's critic is local; mappo's, matd3's and maddpg's are central
+    if critic != PPO_CRITIC.get(algo, "central"):
+        raise InputError(f"--algo {algo} does not take --critic {critic}", field="critic",
+                         id=critic)  # fmt: skip
+    return algo
+
+
+def _train_ppo(algo: str, scenario: str, timesteps: int, seed: int, out: str, resume: bool,
+               progress: bool, device: str) -> None:  # fmt: skip
+    """``planner train --algo mappo|ippo``: the PPO path."""
+    from rl.training.train import TRAIN_SCENARIOS, TrainConfig, train
+
+    if scenario not in TRAIN_SCENARIOS:
+        raise InputError(
+            f"unknown scenario (choose {', '.join(TRAIN_SCENARIOS)})", field="scenario", id=scenario
+        )
+    extra: dict[str, Any] = {}
+    if "device" in {f.name for f in dataclasses.fields(TrainConfig)}:
+        extra["device"] = device
+    elif device != "cpu":
+        raise InputError("this PPO path trains on the CPU only", field="device", id=device)
+    cfg = TrainConfig(scenario=scenario, timesteps=timesteps, seed=seed, out=out,
+                      critic=PPO_CRITIC[algo], resume=resume, progress_bar=progress,
+                      **extra)  # fmt: skip
+    res = train(cfg)
+    state = "interrupted, checkpoint saved" if res.interrupted else "done"
+    typer.echo(f"{state}: {res.timesteps} agent-steps in {res.wall_s:.0f} s -> {res.policy_path}")
+    for row in res.final:
+        typer.echo(f"  {row['scenario']}: reward {row['average_reward']:.2f}, "
+                   f"delivered {row['delivered_pct']:.1f}%")  # fmt: skip
+
+
+def _train_offpolicy(algo: str, scenario: str, timesteps: int, seed: int, out: str,
+                     resume: bool, progress: bool, device: str) -> None:  # fmt: skip
+    """``planner train --algo matd3|maddpg``: the TorchRL path."""
+    from rl.offpolicy.config import OffPolicyConfig
+    from rl.offpolicy.train import train_offpolicy
+
+    cfg = OffPolicyConfig(algo=algo, scenario=scenario, timesteps=timesteps, seed=seed,  # type: ignore[arg-type]
+                          out=out, resume=resume, progress_bar=progress,
+                          device=device)  # type: ignore[arg-type]  # fmt: skip
+    res = train_offpolicy(cfg)
+    state = "interrupted, checkpoint saved" if res.interrupted else "done"
+    typer.echo(f"{state}: {res.timesteps} agent-steps in {res.wall_s:.0f} s "
+               f"({res.agent_steps_per_s:,.0f} agent-steps/s, peak {res.peak_rss_mb:.0f} MiB) "
+               f"-> {res.policy_path}")  # fmt: skip
+    for row in res.final:
+        typer.echo(f"  {row['scenario']}: reward {row['average_reward']:.2f}, "
+                   f"delivered {row['delivered_pct']:.1f}%")  # fmt: skip
 
 
 def register(app: typer.Typer) -> None:
@@ -100,54 +205,42 @@ def register(app: typer.Typer) -> None:
         ] = "paper-s",
         timesteps: Annotated[int, typer.Option(help="agent-steps to train")] = 200_000,
         seed: Annotated[int, typer.Option()] = 0,
-        out: Annotated[str, typer.Option(help="run directory")] = "runs/ppo",
-        critic: Annotated[str, typer.Option(help="central (MAPPO) | local (IPPO)")] = "central",
+        out: Annotated[str | None, typer.Option(help="run directory [runs/ALGO]")] = None,
+        algo: Annotated[str, typer.Option(help="mappo | ippo | matd3 | maddpg")] = "mappo",
+        critic: Annotated[
+            str | None, typer.Option(help="older spelling: central (mappo) | local (ippo)")
+        ] = None,
+        device: Annotated[str, typer.Option(help="cpu | cuda | auto (cuda if seen)")] = "cpu",
         resume: Annotated[bool, typer.Option(help="continue from OUT/checkpoint")] = False,
         progress: Annotated[bool, typer.Option(help="rich progress bar")] = True,
     ) -> None:
-        """Train a parameter-shared PPO policy for the drone-stop environment."""
-        from rl.training.train import TRAIN_SCENARIOS, TrainConfig, train
-
-        if scenario not in TRAIN_SCENARIOS:
-            raise InputError(
-                f"unknown scenario (choose {', '.join(TRAIN_SCENARIOS)})",
-                field="scenario",
-                id=scenario,
-            )
-        cfg = TrainConfig(
-            scenario=scenario,
-            timesteps=timesteps,
-            seed=seed,
-            out=out,
-            critic=critic,
-            resume=resume,
-            progress_bar=progress,
-        )
-        res = train(cfg)
-        state = "interrupted, checkpoint saved" if res.interrupted else "done"
-        typer.echo(
-            f"{state}: {res.timesteps} agent-steps in {res.wall_s:.0f} s -> {res.policy_path}"
-        )
-        for row in res.final:
-            typer.echo(
-                f"  {row['scenario']}: reward {row['average_reward']:.2f}, "
-                f"delivered {row['delivered_pct']:.1f}%"
-            )
+        """Train a shared drone policy: MAPPO / IPPO (SB3 PPO) or MATD3 / MADDPG (TorchRL)."""
+        name = resolve_algo(algo, critic)
+        if device not in DEVICES:
+            raise InputError(f"must be one of {', '.join(DEVICES)}", field="device", id=device)
+        run_dir = out if out is not None else ("runs/ppo" if name in PPO_CRITIC else f"runs/{name}")
+        fn = _train_ppo if name in PPO_CRITIC else _train_offpolicy
+        fn(name, scenario, timesteps, seed, run_dir, resume, progress, device)
 
     @app.command("rl-eval")
     def rl_eval_cmd(
         scenario: Annotated[str, typer.Option(help="paper-s | paper-m | paper-l")] = "paper-s",
         episodes: Annotated[int, typer.Option()] = 100,
         as_json: Annotated[bool, typer.Option("--json", help="print JSON rows")] = False,
-        policy: Annotated[str | None, typer.Option(help="shared-PPO policy .zip")] = None,
+        policy: Annotated[str | None, typer.Option(help="MAPPO policy .zip")] = None,
         ippo_policy: Annotated[str | None, typer.Option(help="IPPO policy .zip")] = None,
+        matd3_policy: Annotated[str | None, typer.Option(help="MATD3 policy .pt / run dir")] = None,
+        maddpg_policy: Annotated[
+            str | None, typer.Option(help="MADDPG policy .pt / run dir")
+        ] = None,
         out: Annotated[str | None, typer.Option(help="write a Markdown table here")] = None,
         seed: Annotated[int | None, typer.Option(help="first episode seed")] = None,
     ) -> None:
-        """Table 2 style evaluation: shared PPO, IPPO, scripted and random controllers."""
+        """Table 2 style evaluation: MAPPO, IPPO, MATD3, MADDPG, scripted and random."""
         from rl.evaluation.tables import EvalRow, markdown_table
 
-        rows = run_eval(scenario, episodes, policy, ippo_policy, seed)
+        rows = run_eval(scenario, episodes, policy, ippo_policy, seed,
+                        matd3_policy=matd3_policy, maddpg_policy=maddpg_policy)  # fmt: skip
         table = markdown_table([EvalRow(**{k: (float("nan") if v is None else v)
                                            for k, v in r.items()}) for r in rows])  # type: ignore[arg-type]  # fmt: skip
         if out:

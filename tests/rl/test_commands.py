@@ -9,7 +9,7 @@ import typer
 from typer.testing import CliRunner
 
 from planner.model.errors import InputError
-from rl.commands import register
+from rl.commands import EVAL_METHODS, register
 
 KEYS = {
     "method",
@@ -41,7 +41,7 @@ def test_rl_eval_json_and_markdown(tmp_path: Path) -> None:
     assert len(rows) == 4 and all(set(r) >= KEYS for r in rows)
     methods = [r["method"] for r in rows]
     assert methods[2:] == ["scripted", "random"]
-    assert methods[0].startswith("shared-ppo") and methods[1].startswith("ippo")
+    assert methods[0].startswith("mappo") and methods[1].startswith("ippo")
     by = {r["method"]: r for r in rows}
     assert by["scripted"]["delivered_pct"] > by["random"]["delivered_pct"]
     table = out.read_text()
@@ -56,3 +56,30 @@ def test_bad_input_raises_input_error() -> None:
     assert isinstance(res.exception, InputError) and res.exception.field == "scenario"
     res = CliRunner().invoke(_app(), ["rl-eval", "--policy", "/no/such.zip"])
     assert isinstance(res.exception, InputError) and res.exception.field == "policy"
+
+
+def test_rl_eval_offpolicy_rows(tmp_path: Path) -> None:
+    from rl.offpolicy.train import train_offpolicy
+    from tests.rl.offpolicy.helpers import tiny_config
+
+    runs = {a: train_offpolicy(tiny_config(tmp_path, a)).policy_path for a in ("matd3", "maddpg")}
+    matd3, maddpg_dir = str(runs["matd3"]), str(runs["maddpg"].parent)  # a file, a run directory
+    args = ["rl-eval", "--scenario", "paper-s", "--episodes", "1", "--json",
+            "--matd3-policy", matd3, "--maddpg-policy", maddpg_dir]  # fmt: skip
+    res = CliRunner().invoke(_app(), args)
+    assert res.exit_code == 0, res.output
+    methods = [r["method"] for r in json.loads(res.output)]
+    # one row per method, in EVAL_METHODS order; each name contains its method
+    assert len(methods) == len(EVAL_METHODS)
+    assert all(m in name for m, name in zip(EVAL_METHODS, methods, strict=True))
+    assert methods[2:4] == [
+        "matd3 centralised critic [policy]",
+        "maddpg centralised critic [maddpg]",
+    ]
+
+
+def test_train_rejects_bad_algo_device_and_critic() -> None:
+    for args, name in ((["--algo", "sac"], "algo"), (["--device", "tpu"], "device"),
+                       (["--algo", "matd3", "--critic", "local"], "critic")):  # fmt: skip
+        res = CliRunner().invoke(_app(), ["train", "--timesteps", "10", *args])
+        assert isinstance(res.exception, InputError) and res.exception.field == name

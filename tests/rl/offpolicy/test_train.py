@@ -1,0 +1,108 @@
+"""train_offpolicy: a loadable policy, seeded determinism, checkpoint / resume and Ctrl-C."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from planner.model.errors import InputError
+from rl.offpolicy.checkpoint import checkpoint_path
+from rl.offpolicy.config import OffPolicyConfig
+from rl.offpolicy.policy import load_offpolicy
+from rl.offpolicy.train import train_offpolicy
+from rl.sim.config import PAPER_SCENARIOS, EnvOptions
+from rl.sim.drone_sim import DroneSim
+from rl.sim.observations import local_obs
+from rl.sim.world import make_layout
+from tests.rl.offpolicy.helpers import tiny_config
+
+
+def _weights(path: Path) -> dict[str, torch.Tensor]:
+    return torch.load(path, weights_only=True)["state_dict"]  # type: ignore[no-any-return]
+
+
+@pytest.mark.parametrize("algo", ["matd3", "maddpg"])
+def test_trains_and_flies_in_the_box(tmp_path: Path, algo: str) -> None:
+    res = train_offpolicy(tiny_config(tmp_path, algo, final_eval_episodes=1))
+    assert not res.interrupted and res.timesteps == 320
+    side = json.loads((res.out / "policy.json").read_text())
+    assert side["algo"] == algo and side["updates"] > 0 and side["peak_rss_mb"] > 0
+    assert side["command"].startswith(f"planner train --algo {algo} --scenario paper-s")
+    assert side["options"]["actions"] == "continuous" and side["slots"] == 4
+    assert res.final and res.final[0]["scenario"] == "paper-s"
+    curve = json.loads((res.out / "curve.json").read_text())
+    assert set(curve) == {"curve", "evaluations"}
+    pol = load_offpolicy(res.policy_path)
+    assert pol.options.actions == "continuous"
+    # flies paper-m's 8 drones although it was trained on 4
+    sim = DroneSim(make_layout(PAPER_SCENARIOS["paper-m"], np.random.default_rng(5), pol.options),
+                   pol.options)  # fmt: skip
+    act = pol.act(local_obs(sim))
+    assert act.shape == (8, 2) and act.dtype == np.float32
+    assert np.all(np.abs(act) <= 1.0)
+    r, _, _ = sim.step(act)
+    assert r.shape == (8,)
+
+
+def test_same_seed_same_policy(tmp_path: Path) -> None:
+    a = train_offpolicy(tiny_config(tmp_path / "a"))
+    b = train_offpolicy(tiny_config(tmp_path / "b"))
+    c = train_offpolicy(tiny_config(tmp_path / "c", seed=1))
+    wa, wb, wc = (_weights(r.policy_path) for r in (a, b, c))
+    assert all(torch.equal(wa[k], wb[k]) for k in wa)
+    assert any(not torch.equal(wa[k], wc[k]) for k in wa)
+
+
+def test_checkpoint_and_resume(tmp_path: Path) -> None:
+    # 3,200 agent-steps = 100 steps of each copy: every copy ends one paper-s episode
+    cfg = tiny_config(tmp_path, timesteps=3_200, curve_every=320, checkpoint_every=1_600)
+    first = train_offpolicy(cfg)
+    ck = torch.load(checkpoint_path(first.out), weights_only=False)
+    assert ck["steps"] == 3_200 and ck["updates"] > 0 and len(ck["buffer"]["_storage"]) > 0
+    curve = json.loads((first.out / "curve.json").read_text())["curve"]
+    assert [p["timesteps"] for p in curve] == [3_200]
+    # resuming a finished run trains nothing: its policy is the checkpoint's
+    again = train_offpolicy(replace(cfg, resume=True))
+    wa, wb = _weights(first.policy_path), _weights(again.policy_path)
+    assert all(torch.equal(wa[k], wb[k]) for k in wa)
+    more = train_offpolicy(replace(cfg, resume=True, timesteps=6_400))
+    assert more.timesteps == 6_400 and more.wall_s >= first.wall_s
+    side = json.loads((more.out / "policy.json").read_text())
+    assert len(side["commands"]) == 3 and side["commands"][-1].endswith("--resume")
+    assert side["updates"] > ck["updates"]
+    curve = json.loads((more.out / "curve.json").read_text())["curve"]
+    assert curve[0]["timesteps"] == 3_200 and curve[-1]["timesteps"] == 6_400
+
+
+def test_ctrl_c_saves_checkpoint_and_policy(tmp_path: Path) -> None:
+    def stop(steps: int) -> None:
+        if steps >= 160:
+            raise KeyboardInterrupt
+
+    res = train_offpolicy(tiny_config(tmp_path, final_eval_episodes=5), hook=stop)
+    assert res.interrupted and res.timesteps == 160 and res.final == []
+    assert res.policy_path.exists()
+    assert torch.load(checkpoint_path(res.out), weights_only=False)["steps"] == 160
+    assert json.loads((res.out / "policy.json").read_text())["interrupted"] is True
+    more = train_offpolicy(tiny_config(tmp_path, resume=True))
+    assert more.timesteps == 320 and not more.interrupted
+
+
+def test_bad_config_and_resume_raise_input_error(tmp_path: Path) -> None:
+    with pytest.raises(InputError) as e:
+        OffPolicyConfig(algo="ppo")  # type: ignore[arg-type]
+    assert e.value.field == "algo"
+    with pytest.raises(InputError) as e:
+        OffPolicyConfig(options=EnvOptions(actions="8dir"))
+    assert e.value.field == "options.actions"
+    with pytest.raises(InputError) as e:
+        OffPolicyConfig(gamma=1.5)
+    assert e.value.field == "gamma"
+    with pytest.raises(InputError) as e:
+        train_offpolicy(tiny_config(tmp_path, resume=True))
+    assert e.value.field == "resume"
