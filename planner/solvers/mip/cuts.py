@@ -22,27 +22,28 @@ from planner.solvers.mip.model import MipModel
 from planner.solvers.mip.subsets import SubsetBound, slack
 
 
-def add_subset_cuts(model: MipModel, sub: SubsetBound, incumbent: float | None) -> int:
-    """Add the cap and the split no-goods to ``model``; returns how many splits it forbade.
+class SubsetCuts:
+    """The DP's cuts on one model: the cap at once, the no-goods as the incumbent grows."""
 
-    Parameters
-    ----------
-    model
-        A model built on candidates for which the DP ran (any exact set).
-    sub
-        The DP's result.
-    incumbent
-        The best float-feasible score so far, ``None`` when there is none.
-    """
-    scale = model.k * model.scale
-    cap = (sub.bound + slack(sub.bound) + model.eps + model.flight_const) * scale
-    model.model.add(model.objective <= math.ceil(cap) + 1)
-    if incumbent is None or not sub.partition_bounds:
-        return 0
-    x0 = model.x[0]
-    forbidden = 0
-    for mask, bound in sub.partition_bounds.items():
-        if bound <= incumbent + slack(incumbent):
-            model.model.add_bool_or([~x0[p] if mask >> p & 1 else x0[p] for p in range(len(x0))])
-            forbidden += 1
-    return forbidden
+    def __init__(self, model: MipModel, sub: SubsetBound) -> None:
+        self.model, self.sub = model, sub
+        scale = model.k * model.scale
+        cap = (sub.bound + slack(sub.bound) + model.eps + model.flight_const) * scale
+        model.model.add(model.objective <= math.ceil(cap) + 1)
+        self.forbidden: set[int] = set()
+
+    def forbid_below(self, incumbent: float | None) -> int:
+        """Forbid every split not yet forbidden whose bound is at most ``incumbent``.
+
+        Returns how many splits the model forbids in all.
+        """
+        if incumbent is None:
+            return len(self.forbidden)
+        x0 = self.model.x[0]
+        for mask, bound in self.sub.partition_bounds.items():
+            if mask not in self.forbidden and bound <= incumbent + slack(incumbent):
+                self.model.model.add_bool_or(
+                    [~x0[p] if mask >> p & 1 else x0[p] for p in range(len(x0))]
+                )
+                self.forbidden.add(mask)
+        return len(self.forbidden)

@@ -34,7 +34,7 @@ from planner.solvers.mip.candidates import (
     plan_score,
 )
 from planner.solvers.mip.cpsat import make_solver, solve_stoppable
-from planner.solvers.mip.cuts import add_subset_cuts
+from planner.solvers.mip.cuts import SubsetCuts
 from planner.solvers.mip.model import MipModel
 from planner.solvers.mip.subsets import SubsetBound, slack, subset_bound
 from planner.solvers.params import above, at_least, parse_params
@@ -257,9 +257,7 @@ class _Run:
         hint = self.hint_plan(cands)
         if self.opts.hint and hint is not None:
             model.hint(hint)
-        if self.subsets is not None:
-            incumbent = None if self.best is None else self.best[0]
-            info["forbidden_splits"] = add_subset_cuts(model, self.subsets, incumbent)
+        cuts = None if self.subsets is None else SubsetCuts(model, self.subsets)
         if self.upper is not None and self.upper[1] == model.k * model.scale:
             # phase 1's bound, widened by the rounding error of both models
             width = math.ceil(2 * model.eps * model.k * model.scale) + 1
@@ -267,6 +265,10 @@ class _Run:
         for _round in range(5):
             if self.budget.left() <= MIN_SOLVE_S:
                 return True
+            if cuts is not None:
+                info["forbidden_splits"] = cuts.forbid_below(
+                    None if self.best is None else self.best[0]
+                )
             solver = make_solver(self.budget.left(), self.seed, self.opts.workers, self.opts.log)
             status = solve_stoppable(solver, model)
             info["cp_status"] = solver.status_name(status)
