@@ -1,11 +1,16 @@
-"""Monte Carlo tree search over route construction (``-m mcts``), with polished rollouts.
+"""Monte Carlo tree search (``-m mcts``) in two designs, chosen by ``params['design']``.
 
-The search alternates two phases until the time limit:
+``perturb`` (the default): the heuristic's iterated local search from the same greedy
+start (or the MIP's plan on small instances, when ``planner.solvers.mip.solver`` beats
+it), where UCT decides each round's perturbation -- its kind (near / far relocations,
+double bridge), strength, source truck and part of that route -- rewarded by the round's
+gain per priced move (:mod:`planner.routing.perturb_tree`). Same moves, local search,
+acceptance rule and budget as the heuristic; only the perturbation draw is learned.
+
+``construct``: the search alternates two phases until the time limit:
 
 1. *Intensify*: the heuristic's iterated local search (:mod:`planner.solvers.heuristic`)
-   from the incumbent, until it has gone ``patience`` rounds without a new best. The
-   first incumbent is the greedy plan (or the MIP's plan on small instances, when
-   ``planner.solvers.mip.solver`` exists and beats it, time-limited).
+   from the incumbent, until it has gone ``patience`` rounds without a new best.
 2. *Explore*: UCT over route construction (:class:`planner.routing.tree.TreeSearch`),
    seeded with the incumbent's action path as its first rollout; node = partial plan
    with the paper's per-truck state ``(parking point, score so far, clock)``, action =
@@ -14,15 +19,16 @@ The search alternates two phases until the time limit:
    by local search, values normalised to ``[0, 1]``. A rollout that beats the incumbent
    sends the search back to phase 1 from it.
 
-So MCTS spends its time like the heuristic while that still improves, and on tree
-search once it has stagnated. Finally each stop of the best plan gets the schedule that
-suits its place in its route (:func:`planner.routing.schedules.final_schedules`, as in
-the heuristic). The result is never worse than the warm start, and a MIP warm start is
-returned as the MIP scheduled it when nothing beats it.
+So ``construct`` spends its time like the heuristic while that still improves, and on
+tree search once it has stagnated (on 150+ parking points it rarely gets there in 10 s).
+In both designs each stop of the best plan finally gets the schedule that suits its place
+in its route (:func:`planner.routing.schedules.final_schedules`, as in the heuristic). The
+result is never worse than the warm start, and a MIP warm start is returned as the MIP
+scheduled it when nothing beats it.
 
-Deterministic for a seed when ``params['max_iterations']`` (tree iterations) is given:
-the ILS phases then run at most ``params['warm_iterations']`` rounds each
-(:class:`MctsParams`).
+Deterministic for a seed when ``params['max_iterations']`` is given (``perturb``: ILS
+rounds; ``construct``: tree iterations, the ILS phases then running at most
+``params['warm_iterations']`` rounds each; :class:`MctsParams`).
 """
 
 from __future__ import annotations
@@ -37,21 +43,32 @@ import numpy as np
 from planner.model.instance import Instance
 from planner.model.tolerances import SEARCH_BALANCE_EPS_MIN
 from planner.planning.plan_data import PlanData, build_solution, plan_data
+from planner.routing.perturb_tree import PerturbTree, WalkClock, WalkStats, tree_guided_ils
 from planner.routing.schedules import final_schedules
+from planner.routing.search import neighbour_lists
 from planner.routing.state import RouteState
 from planner.routing.tree import TreeOptions, TreeSearch
 from planner.solvers.budget import Budget
 from planner.solvers.greedy import GreedyParams, solve_greedy
-from planner.solvers.heuristic import SEARCH_SHARE, IlsStats, iterated_local_search, routes_of
+from planner.solvers.heuristic import (
+    ACCEPT_FRACTION,
+    NEIGHBOURS,
+    SEARCH_SHARE,
+    IlsStats,
+    iterated_local_search,
+    routes_of,
+)
 
 # At module level, so that importing OR-Tools counts as the solver's import (the registry
 # takes that off the time limit), not as time inside the search.
 from planner.solvers.mip.solver import MipParams, solve_mip
-from planner.solvers.params import at_least, between, parse_params
+from planner.solvers.params import ParamError, at_least, between, parse_params
 from planner.solvers.progress import report as report_progress
 from planner.solvers.result import SolveResult, make_result
 
 Routes = list[list[int]]
+#: The two designs: UCT over the ILS's perturbation choices, or UCT over route construction.
+DESIGNS = ("perturb", "construct")
 
 
 @dataclass(frozen=True)
@@ -73,6 +90,14 @@ class MctsParams(TreeOptions):
         Share of the time limit the MIP warm start gets (at least 0.5 s).
     schedules
         ``False``: keep the default stop schedules (see :class:`~.heuristic.HeuristicParams`).
+    design
+        ``"perturb"``: UCT chooses each ILS round's perturbation
+        (:mod:`planner.routing.perturb_tree`; ``max_iterations`` counts those rounds);
+        ``"construct"``: ILS until it stagnates, then UCT over route construction.
+    choice_exploration
+        UCT's constant in the perturbation tree.
+    choice_discount
+        Per-visit discount of the perturbation tree's rewards (1: plain means).
     """
 
     max_iterations: int | None = None
@@ -81,6 +106,9 @@ class MctsParams(TreeOptions):
     mip_max_parking: int = 8
     mip_share: float = 0.2
     schedules: bool = True
+    design: str = "perturb"
+    choice_exploration: float = 1.0
+    choice_discount: float = 0.99
 
     def __post_init__(self) -> None:
         at_least("candidates", self.candidates, 1)
@@ -93,6 +121,10 @@ class MctsParams(TreeOptions):
         at_least("patience", self.patience, 0)
         at_least("mip_max_parking", self.mip_max_parking, 0)
         between("mip_share", self.mip_share, 0, 1)
+        if self.design not in DESIGNS:
+            raise ParamError("design", f"must be one of {', '.join(DESIGNS)}, got {self.design!r}")
+        at_least("choice_exploration", self.choice_exploration, 0)
+        between("choice_discount", self.choice_discount, 0, 1)
 
 
 def solve_mcts(
@@ -108,15 +140,15 @@ def solve_mcts(
     budget = Budget(time_limit)
     data = plan_data(instance)
     rng = np.random.default_rng(seed)
-    info: dict[str, Any] = {}
+    info: dict[str, Any] = {"design": opts.design}
     start_s, start_routes, mip = _start(instance, data, seed, opts, time_limit, info)
-    run = _Search(data, opts, rng, budget.first(SEARCH_SHARE))
-    warm_s, warm_routes = run.warm_start(start_s, start_routes)
-    info["warm_score"] = warm_s
-    run.explore()
-    score, routes = run.tree.best_score, run.tree.best_routes
-    if score < warm_s:
-        score, routes = warm_s, warm_routes
+    search = budget.first(SEARCH_SHARE)
+    if opts.design == "perturb":
+        found = _perturb_search(data, opts, rng, search, start_s, start_routes)
+    else:
+        found = _construct_search(data, opts, rng, search, start_s, start_routes)
+    score, routes = found.score, found.routes
+    info["warm_score"] = found.warm_score
     info["default_schedule_score"] = score
     deterministic = opts.max_iterations is not None
     score, schedules = final_schedules(
@@ -129,8 +161,8 @@ def solve_mcts(
         solution = replace(mip.solution, method="mcts")
         score = mip.evaluation.score
         info["returned"] = "mip warm start"
-        run.history.append((budget.elapsed(), score))
-    info.update(run.counters())
+        found.history.append((budget.elapsed(), score))
+    info.update(found.counters)
     return make_result(
         instance,
         solution,
@@ -138,10 +170,84 @@ def solve_mcts(
         seed=seed,
         started=budget,
         claimed_score=score,
-        iterations=run.iterations,
-        history=tuple(run.history),
+        iterations=found.iterations,
+        history=tuple(found.history),
         info=info,
     )
+
+
+@dataclass
+class _Found:
+    """What a design's search found: its warm start's and best score and routes, its
+    iteration count, best-so-far curve and counters for ``info``."""
+
+    warm_score: float
+    score: float
+    routes: Routes
+    iterations: int
+    history: list[tuple[float, float]]
+    counters: dict[str, Any]
+
+
+def _perturb_search(
+    data: PlanData,
+    opts: MctsParams,
+    rng: np.random.Generator,
+    budget: Budget,
+    start_s: float,
+    start_routes: Routes,
+) -> _Found:
+    """The ILS with UCT-chosen perturbations from the first incumbent, on all of ``budget``;
+    the start is kept if the walk's best is unbalanced or worse."""
+    tree = PerturbTree(
+        data.n_trucks,
+        data.n_parking,
+        exploration=opts.choice_exploration,
+        discount=opts.choice_discount,
+    )
+    rest = Budget.until(budget.deadline, budget.clock)
+    clock = WalkClock(budget, budget.elapsed, lambda: rest.elapsed() / max(rest.seconds, 1e-9))
+    stats = WalkStats()
+    score, balanced, routes = tree_guided_ils(
+        data,
+        start_routes,
+        rng,
+        tree,
+        neighbour_lists(data, NEIGHBOURS),
+        clock=clock,
+        accept_fraction=ACCEPT_FRACTION,
+        max_iterations=opts.max_iterations,
+        stats=stats,
+        on_best=lambda best, _: report_progress(incumbent=best),
+        on_round=lambda k: report_progress(iterations=k, phase="tree-ils"),
+    )
+    if not balanced or score < start_s:
+        score, routes = start_s, start_routes
+    counters = {
+        "tree_nodes": stats.nodes,
+        "ils_rounds": stats.rounds,
+        "moves_priced": stats.priced,
+        "perturbations": dict(stats.kinds),
+    }
+    return _Found(start_s, score, routes, stats.rounds, stats.history, counters)
+
+
+def _construct_search(
+    data: PlanData,
+    opts: MctsParams,
+    rng: np.random.Generator,
+    budget: Budget,
+    start_s: float,
+    start_routes: Routes,
+) -> _Found:
+    """ILS until it stagnates, then UCT over route construction (the ``construct`` design)."""
+    run = _Search(data, opts, rng, budget)
+    warm_s, warm_routes = run.warm_start(start_s, start_routes)
+    run.explore()
+    score, routes = run.tree.best_score, run.tree.best_routes
+    if score < warm_s:
+        score, routes = warm_s, warm_routes
+    return _Found(warm_s, score, routes, run.iterations, run.history, run.counters())
 
 
 class _Search:

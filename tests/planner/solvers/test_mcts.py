@@ -9,6 +9,7 @@ import time
 import pytest
 
 from planner.instances.generate import generate, preset_config
+from planner.model.errors import InputError
 from planner.model.instance import Instance
 from planner.planning.plan_data import build_solution, plan_data, plan_objective
 from planner.routing.schedules import polish_schedules
@@ -108,3 +109,34 @@ def test_mcts_is_anytime_under_the_clock() -> None:
     assert result.runtime_s < 3.0
     assert result.evaluation.feasible
     assert result.iterations > 0
+
+
+@pytest.mark.parametrize("design", ["perturb", "construct"])
+def test_both_designs_are_deterministic_and_never_below_their_warm_start(design: str) -> None:
+    inst = generate(dataclasses.replace(preset_config("paper-m"), parking_points=40, trucks=3), 4)
+    params = {**BUDGET, "design": design}
+    a = solve(inst, "mcts", time_limit=120, seed=3, params=params)
+    b = solve(inst, "mcts", time_limit=120, seed=3, params=params)
+    assert a.info["design"] == design
+    assert a.solution.routes == b.solution.routes and a.score == b.score
+    assert a.iterations == BUDGET["max_iterations"]
+    assert a.evaluation.feasible
+    assert a.info["default_schedule_score"] >= a.info["warm_score"] - 1e-9
+    assert a.score >= a.info["default_schedule_score"] - 1e-9
+
+
+def test_the_perturb_design_counts_one_tree_choice_per_ils_round() -> None:
+    inst = generate(dataclasses.replace(preset_config("paper-m"), parking_points=30), 5)
+    result = solve(inst, "mcts", time_limit=120, seed=0, params={"max_iterations": 30})
+    assert result.info["ils_rounds"] == result.iterations == 30
+    assert sum(result.info["perturbations"].values()) == 30
+    assert result.info["tree_nodes"] > 1
+
+
+@pytest.mark.parametrize(
+    ("key", "value"), [("design", "random"), ("choice_discount", 1.5), ("choice_exploration", -1)]
+)
+def test_bad_design_params_are_input_errors(key: str, value: object) -> None:
+    with pytest.raises(InputError) as err:
+        solve(_tiny(0), "mcts", time_limit=5, seed=0, params={key: value})
+    assert err.value.field == f"params.{key}"
