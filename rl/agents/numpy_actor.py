@@ -2,11 +2,14 @@
 
 Importing torch and stable-baselines3 costs about two seconds, more than a short solve
 has: the hybrid planner under ``--time-limit 2`` would spend its whole budget loading.
-The actor is small (LayerNorm, two tanh layers, a linear head, the action mask), so its
-weights are exported once next to the policy (``<name>.actor.npz``, written by
-:func:`export_actor` at the end of training and for every shipped policy) and evaluated
-here in float32, in the order torch does it. ``tests/rl/agents/test_numpy_actor.py``
-checks that it picks the same actions as the torch policy on recorded observations.
+The actor is small (LayerNorm, two tanh layers, a linear head, the action mask or the
+Gaussian's log-std), so its weights are exported once next to the policy
+(``<name>.actor.npz``, written by :func:`export_actor` at the end of training and for every
+shipped policy) and evaluated here in float32, in the order torch does it. A discrete actor
+picks the arg-max of the masked logits; a continuous one flies the Gaussian mean clipped to
+``[-1, 1]`` (as :class:`rl.agents.policy.SharedPolicy` does). ``tests/rl/agents/
+test_numpy_actor.py`` checks that it gives the torch policy's actions on recorded
+observations (equal for discrete, within 1e-5 for continuous).
 """
 
 from __future__ import annotations
@@ -44,6 +47,9 @@ class NumpyActor:
         self.local_dim = int(weights["local_dim"])
         self.n_actions = int(weights["n_actions"])
         self.use_mask = bool(weights["use_mask"])
+        #: Continuous actors carry their Gaussian's log-std; discrete ones do not.
+        self.continuous = "log_std" in weights
+        self._std = np.exp(np.asarray(weights.get("log_std", 0.0), dtype=np.float32))
         self.meta = meta
         self.options = sidecar_options(meta)
         self._rng = np.random.default_rng(0)
@@ -53,7 +59,8 @@ class NumpyActor:
         self._rng = np.random.default_rng(seed)
 
     def logits(self, obs_batch: np.ndarray) -> np.ndarray:
-        """Masked action logits of ``(B, >= local_dim)`` observations."""
+        """The head of ``(B, >= local_dim)`` observations: masked action logits (discrete) or
+        the Gaussian means, unclipped (continuous)."""
         w = self._w
         x = np.asarray(obs_batch, dtype=np.float32).reshape(len(obs_batch), -1)
         x = x[:, : self.local_dim]
@@ -63,20 +70,37 @@ class NumpyActor:
         h = np.tanh(h @ w["w1"].T + w["b1"])
         h = np.tanh(h @ w["w2"].T + w["b2"])
         logits = h @ w["wa"].T + w["ba"]
-        if self.use_mask:
+        if self.use_mask and not self.continuous:
             mask = x[:, self.local_dim - self.n_actions : self.local_dim] > 0.5
             logits = np.where(mask, logits, _NEG)
         return logits
 
     def act(self, obs_batch: np.ndarray, deterministic: bool = True) -> np.ndarray:
-        """One action per row: arg-max, or sampled (as SharedPolicy samples)."""
-        logits = self.logits(obs_batch)
-        if deterministic:
-            return logits.argmax(axis=1)
-        p = np.exp(logits - logits.max(axis=1, keepdims=True))
-        p /= p.sum(axis=1, keepdims=True)
-        u = self._rng.random((len(p), 1))
-        return np.minimum((p.cumsum(axis=1) < u).sum(axis=1), p.shape[1] - 1)
+        """One action per row, deterministic or sampled, as SharedPolicy acts."""
+        head = self.logits(obs_batch)
+        rng = None if deterministic else self._rng
+        if self.continuous:
+            return gaussian_action(head, self._std, rng)
+        return categorical_action(head, rng)
+
+
+def gaussian_action(
+    mean: np.ndarray, std: np.ndarray, rng: np.random.Generator | None
+) -> np.ndarray:
+    """The mean (``rng`` None) or a sample ``mean + std * N(0, 1)``, clipped to ``[-1, 1]``
+    as SB3 clips it for the env. Shared with :mod:`rl.agents.policy`."""
+    a = mean if rng is None else mean + std * rng.standard_normal(mean.shape)
+    return np.clip(a, -1.0, 1.0).astype(np.float32)
+
+
+def categorical_action(logits: np.ndarray, rng: np.random.Generator | None) -> np.ndarray:
+    """The arg-max (``rng`` None) or a sample of the softmax of ``logits``, per row."""
+    if rng is None:
+        return logits.argmax(axis=1)
+    p = np.exp(logits - logits.max(axis=1, keepdims=True))
+    p /= p.sum(axis=1, keepdims=True)
+    u = rng.random((len(p), 1))
+    return np.minimum((p.cumsum(axis=1) < u).sum(axis=1), p.shape[1] - 1)
 
 
 def load_actor(policy_zip: str | Path) -> NumpyActor | None:
@@ -101,6 +125,8 @@ def export_actor(policy: SharedPolicy, policy_zip: str | Path) -> Path:
     out: dict[str, Any] = {
         k: v.detach().cpu().numpy().astype(np.float32) for k, v in arrays.items()
     }
+    if net.continuous:
+        out["log_std"] = net.log_std.detach().cpu().numpy().astype(np.float32)
     out |= {
         "local_dim": np.int64(net.local_dim),
         "n_actions": np.int64(net.n_actions),

@@ -3,8 +3,18 @@
 Slot observations are ``[local | global]``. :class:`MappoPolicy` gives the actor a feature
 extractor that keeps only the local part, and the critic one that keeps ``[local | global]``
 (``critic="central"``) or only the local part (``critic="local"``, IPPO). Both inputs go
-through a LayerNorm; the last ``n_actions`` local entries are the action mask, applied to the
-actor's logits when ``use_mask`` is set.
+through a LayerNorm.
+
+The action space decides the actor's head (SB3's choice of distribution):
+
+* ``Discrete`` (the compass action sets): categorical logits; the last ``n_actions`` local
+  entries are the action mask, applied to the logits when ``use_mask`` is set.
+* ``Box(-1, 1, (2,))`` (continuous velocity commands): SB3's diagonal Gaussian with a
+  state-independent log-std (``log_std_init``). Actions are **clipped**, not squashed: PPO
+  stores the unclipped sample (so its log-probability is exact) and SB3 clips what it sends
+  to the env to the Box; the deterministic action is the mean clipped to ``[-1, 1]``. A tanh
+  squash would bias the log-probabilities unless corrected and saturates the mean, where a
+  clip leaves the mean's direction exact inside the box, which is what flies straight.
 """
 
 from __future__ import annotations
@@ -22,9 +32,12 @@ from stable_baselines3.common.type_aliases import PyTorchObs
 from torch import nn
 
 from rl.agents.files import policy_path, read_sidecar, sidecar_options
+from rl.agents.numpy_actor import categorical_action, gaussian_action
 from rl.sim.config import EnvOptions
 
 _NEG = -1e8
+#: Initial log-std of the Gaussian head (continuous actions).
+LOG_STD_INIT = -1.0
 
 
 class SliceExtractor(BaseFeaturesExtractor):
@@ -71,8 +84,10 @@ class ActorCriticNets(nn.Module):
 class MappoPolicy(ActorCriticPolicy):
     """Actor on the local observation; critic on the global state (or local, for IPPO).
 
-    Extra keyword arguments: ``local_dim`` (length of the local part), ``n_actions``,
-    ``critic`` (``"central"`` or ``"local"``), ``use_mask``, ``hidden``, ``critic_hidden``.
+    Extra keyword arguments: ``local_dim`` (length of the local part), ``n_actions`` (length
+    of the action mask at the end of the local part; 0 for continuous actions), ``critic``
+    (``"central"`` or ``"local"``), ``use_mask`` (discrete only), ``hidden``,
+    ``critic_hidden``. SB3's ``log_std_init`` defaults to :data:`LOG_STD_INIT`.
     """
 
     def __init__(
@@ -93,6 +108,9 @@ class MappoPolicy(ActorCriticPolicy):
         self.hidden = hidden
         self.critic_hidden = critic_hidden
         kwargs["share_features_extractor"] = False
+        # std 0.37 for a [-1, 1] command (SB3's default 1.0 mostly hits the clip); unused
+        # by the discrete head
+        kwargs.setdefault("log_std_init", LOG_STD_INIT)
         super().__init__(*args, **kwargs)
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
@@ -123,12 +141,24 @@ class MappoPolicy(ActorCriticPolicy):
             self.local_dim, critic_in, self.hidden, self.critic_hidden
         )
 
-    def _masked_dist(self, latent_pi: th.Tensor, obs: th.Tensor) -> Distribution:
-        logits = self.action_net(latent_pi)
-        if self.use_mask:
+    @property
+    def continuous(self) -> bool:
+        """Whether the actions are continuous (a Gaussian head) rather than discrete."""
+        return isinstance(self.action_space, spaces.Box)
+
+    def _head(self, latent_pi: th.Tensor, obs: th.Tensor) -> th.Tensor:
+        """Gaussian means (continuous) or masked logits (discrete) of the actor's latent."""
+        out = self.action_net(latent_pi)
+        if self.use_mask and not self.continuous:
             mask = obs[:, self.local_dim - self.n_actions : self.local_dim] > 0.5
-            logits = th.where(mask, logits, th.full_like(logits, _NEG))
-        return self.action_dist.proba_distribution(action_logits=logits)  # type: ignore[call-arg]
+            out = th.where(mask, out, th.full_like(out, _NEG))
+        return out
+
+    def _masked_dist(self, latent_pi: th.Tensor, obs: th.Tensor) -> Distribution:
+        head = self._head(latent_pi, obs)
+        if self.continuous:
+            return self.action_dist.proba_distribution(head, self.log_std)  # type: ignore[call-arg]
+        return self.action_dist.proba_distribution(action_logits=head)  # type: ignore[call-arg]
 
     def forward(
         self, obs: th.Tensor, deterministic: bool = False
@@ -167,13 +197,10 @@ class MappoPolicy(ActorCriticPolicy):
         return self.value_net(latent_vf)
 
     def actor_logits(self, local_obs: th.Tensor) -> th.Tensor:
-        """Masked logits from local observations only (``(B, local_dim)``)."""
-        latent = self.mlp_extractor.forward_actor(local_obs[:, : self.local_dim])
-        logits = self.action_net(latent)
-        if self.use_mask:
-            mask = local_obs[:, self.local_dim - self.n_actions : self.local_dim] > 0.5
-            logits = th.where(mask, logits, th.full_like(logits, _NEG))
-        return logits
+        """The actor's head from local observations only (``(B, local_dim)``): masked logits
+        (discrete) or the Gaussian means, unclipped (continuous)."""
+        x = local_obs[:, : self.local_dim]
+        return self._head(self.mlp_extractor.forward_actor(x), x)
 
 
 class SharedPolicy:
@@ -197,16 +224,19 @@ class SharedPolicy:
         self._rng = np.random.default_rng(seed)
 
     def act(self, obs_batch: np.ndarray, deterministic: bool = True) -> np.ndarray:
-        """One action per row of ``obs_batch``: arg-max, or sampled when not deterministic."""
-        obs = th.as_tensor(np.asarray(obs_batch, dtype=np.float32).reshape(len(obs_batch), -1))
+        """One action per row of ``obs_batch``.
+
+        Discrete: the arg-max, or sampled from the masked softmax. Continuous: the
+        Gaussian mean, or a sample of it, clipped to ``[-1, 1]`` (``(B, 2)`` float32).
+        """
+        rows = np.asarray(obs_batch, dtype=np.float32).reshape(len(obs_batch), -1)
+        obs = th.as_tensor(rows, device=self.policy.device)
         with th.no_grad():
-            logits = self.policy.actor_logits(obs).numpy()
-        if deterministic:
-            return logits.argmax(axis=1)
-        p = np.exp(logits - logits.max(axis=1, keepdims=True))
-        p /= p.sum(axis=1, keepdims=True)
-        u = self._rng.random((len(p), 1))
-        return np.minimum((p.cumsum(axis=1) < u).sum(axis=1), p.shape[1] - 1)
+            head = self.policy.actor_logits(obs).cpu().numpy()
+        if self.policy.continuous:
+            std = th.exp(self.policy.log_std).detach().cpu().numpy()
+            return gaussian_action(head, std, None if deterministic else self._rng)
+        return categorical_action(head, None if deterministic else self._rng)
 
 
 def load_policy(path: str | Path | None = None) -> SharedPolicy:

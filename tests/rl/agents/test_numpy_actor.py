@@ -2,41 +2,93 @@
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
+from dataclasses import asdict
 
 import numpy as np
 import pytest
+import torch as th
+from stable_baselines3 import PPO
 
 import rl
 from rl.agents.files import POLICY_DIR
-from rl.agents.numpy_actor import actor_file, export_actor, load_actor
-from rl.agents.policy import load_policy
+from rl.agents.numpy_actor import NumpyActor, actor_file, export_actor, load_actor
+from rl.agents.policy import MappoPolicy, SharedPolicy, load_policy
+from rl.envs.vec_env import DroneVecEnv
+from rl.sim.config import PAPER_SCENARIOS, EnvOptions
+from rl.sim.observations import local_size
 from tests.helpers import ROOT
 
+SHIPPED = sorted(p.stem for p in POLICY_DIR.glob("*.zip"))
 
-@pytest.mark.parametrize("name", ["mixed", "paper-s", "mixed-ippo", "paper-s-ippo"])
+
+def test_the_default_policy_is_shipped() -> None:
+    assert "mixed" in SHIPPED
+
+
+@pytest.mark.parametrize("name", SHIPPED)
 def test_every_shipped_policy_has_its_exported_actor(name: str) -> None:
     assert actor_file(POLICY_DIR / f"{name}.zip").exists()
 
 
-@pytest.mark.parametrize("name", ["mixed", "paper-s-ippo"])
-def test_numpy_actor_acts_like_the_torch_policy(name: str) -> None:
-    torch_policy = load_policy(POLICY_DIR / f"{name}.zip")
-    actor = load_actor(POLICY_DIR / f"{name}.zip")
-    assert actor is not None and actor.options == torch_policy.options
+def _same_actions(torch_policy: object, actor: NumpyActor, scenarios: tuple[str, ...]) -> int:
+    """Fly ``torch_policy`` on ``scenarios``, checking the actor's action at every step:
+    equal for discrete actions, within 1e-5 for continuous ones. Returns the decisions."""
     decisions = 0
-    for scenario in ("paper-s", "paper-m"):
-        env = rl.DroneStopEnv(scenario, options=torch_policy.options, seed=1)
+    for scenario in scenarios:
+        env = rl.DroneStopEnv(scenario, options=actor.options, seed=1)
         obs, _ = env.reset(seed=1)
         for _ in range(150):
-            expected = torch_policy.act(obs)
-            assert np.array_equal(actor.act(obs), expected)
+            expected = torch_policy.act(obs)  # type: ignore[attr-defined]
+            got = actor.act(obs)
+            if actor.continuous:
+                assert got.shape == expected.shape == (len(obs), 2)
+                np.testing.assert_allclose(got, expected, rtol=0, atol=1e-5)
+            else:
+                assert np.array_equal(got, expected)
             decisions += len(expected)
             obs, _, terminated, truncated, _ = env.step(expected)
             if terminated or truncated:
                 break
-    assert decisions > 500
+    return decisions
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_numpy_actor_acts_like_the_torch_policy(name: str) -> None:
+    torch_policy = load_policy(POLICY_DIR / f"{name}.zip")
+    actor = load_actor(POLICY_DIR / f"{name}.zip")
+    assert actor is not None and actor.options == torch_policy.options
+    assert actor.continuous == torch_policy.policy.continuous
+    assert _same_actions(torch_policy, actor, ("paper-s", "paper-m")) > 500
+
+
+def test_continuous_actor_export_matches_torch(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    """A continuous policy (random weights, pushed off zero) exports its Gaussian mean and
+    log-std; the numpy actor's means and clipped actions follow torch's to 1e-5."""
+    opt = EnvOptions(actions="continuous")
+    venv = DroneVecEnv([PAPER_SCENARIOS["paper-s"]], opt, seed=0)
+    kwargs = {"local_dim": local_size(opt), "n_actions": 0}
+    model = PPO(MappoPolicy, venv, n_steps=16, batch_size=16, policy_kwargs=kwargs, seed=0)
+    pol = model.policy
+    assert isinstance(pol, MappoPolicy)
+    with th.no_grad():  # SB3 starts the mean head near zero; make the actions non-trivial
+        pol.action_net.weight.normal_(0.0, 1.0)
+        pol.log_std.fill_(-1.2)
+    shared = SharedPolicy(pol, opt)
+    target = tmp_path / "cont.zip"
+    (tmp_path / "cont.json").write_text(json.dumps({"options": asdict(opt)}))
+    export_actor(shared, target)
+    actor = load_actor(target)
+    assert actor is not None and actor.continuous and actor.options == opt
+    assert np.allclose(actor._std, np.exp(-1.2))
+    obs = np.random.default_rng(0).normal(size=(64, actor.local_dim)).astype(np.float32)
+    with th.no_grad():
+        means = pol.actor_logits(th.as_tensor(obs)).numpy()
+    np.testing.assert_allclose(actor.logits(obs), means, rtol=0, atol=1e-5)
+    assert (np.abs(means) > 1).any()  # the clip is exercised
+    assert _same_actions(shared, actor, ("paper-s",)) > 200
 
 
 def test_export_round_trip(tmp_path) -> None:  # type: ignore[no-untyped-def]

@@ -7,7 +7,7 @@ import pytest
 import torch as th
 from stable_baselines3 import PPO
 
-from rl.agents.policy import MappoPolicy, SharedPolicy
+from rl.agents.policy import LOG_STD_INIT, MappoPolicy, SharedPolicy
 from rl.envs.vec_env import DroneVecEnv
 from rl.sim.config import PAPER_SCENARIOS, EnvOptions
 from rl.sim.observations import local_size
@@ -68,3 +68,54 @@ def test_shared_policy_any_batch_size() -> None:
         obs[:, -9:] = 1.0
         act = shared.act(obs)
         assert act.shape == (n,) and ((act >= 0) & (act < 9)).all()
+
+
+CONT = EnvOptions(actions="continuous")
+
+
+def _continuous_model(critic: str = "central") -> PPO:
+    venv = DroneVecEnv([PAPER_SCENARIOS["paper-s"]], CONT, seed=0)
+    kwargs = {"local_dim": local_size(CONT), "n_actions": CONT.n_actions, "critic": critic}
+    return PPO(MappoPolicy, venv, n_steps=16, batch_size=16, policy_kwargs=kwargs, seed=0)
+
+
+@pytest.mark.parametrize("critic", ["central", "local"])
+def test_gaussian_head_on_box_actions(critic: str) -> None:
+    """A Box action space gets SB3's diagonal Gaussian with a state-independent log-std;
+    the actor still sees only the local part, the critic the global state when central."""
+    model = _continuous_model(critic)
+    pol = model.policy
+    assert isinstance(pol, MappoPolicy) and pol.continuous
+    obs = th.as_tensor(model.env.reset())
+    ld = pol.local_dim
+    assert ld == local_size(CONT) == local_size(EnvOptions()) - 9  # no mask block
+    other = obs.clone()
+    other[:, ld:] = th.randn_like(other[:, ld:]) * 3
+    with th.no_grad():
+        d1, d2 = pol.get_distribution(obs), pol.get_distribution(other)
+        mean, std = d1.distribution.mean, d1.distribution.stddev  # type: ignore[union-attr]
+        v1, v2 = pol.predict_values(obs), pol.predict_values(other)
+    assert mean.shape == (len(obs), 2) and std.shape == (len(obs), 2)
+    assert th.allclose(mean, d2.distribution.mean)  # type: ignore[union-attr]
+    assert th.allclose(std, th.full_like(std, float(np.exp(LOG_STD_INIT))))  # every row
+    assert th.allclose(v1, v2) == (critic == "local")
+
+
+def test_continuous_actions_are_clipped_to_the_box() -> None:
+    model = _continuous_model()
+    pol = model.policy
+    assert isinstance(pol, MappoPolicy)
+    with th.no_grad():
+        pol.action_net.bias.copy_(th.tensor([5.0, -0.25]))  # a mean far outside the box
+        pol.action_net.weight.zero_()
+    shared = SharedPolicy(pol, CONT)
+    obs = np.random.default_rng(0).random((7, pol.local_dim)).astype(np.float32)
+    act = shared.act(obs)
+    assert act.shape == (7, 2) and act.dtype == np.float32
+    assert np.allclose(act, [[1.0, -0.25]] * 7)  # the mean, clipped
+    shared.seed(3)
+    sampled = shared.act(obs, deterministic=False)
+    assert sampled.shape == (7, 2) and (np.abs(sampled) <= 1.0).all()
+    assert not np.allclose(sampled[:, 1], -0.25)  # really sampled
+    shared.seed(3)
+    assert np.array_equal(shared.act(obs, deterministic=False), sampled)  # seeded
