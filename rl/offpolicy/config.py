@@ -57,8 +57,9 @@ class OffPolicyConfig:
     out: str = "runs/matd3"
     resume: bool = False
     device: Device = "cpu"
-    #: Env copies per scenario copy set (``1`` = the PPO path's copies).
-    copies_factor: int = 1
+    #: How many times the PPO path's env copies are stepped together (paper-s: 4 x 8 copies
+    #: = 128 agent-steps per vector step, hence per gradient step).
+    copies_factor: int = 4
     buffer_size: int = 50_000
     batch_size: int = 256
     updates_per_step: int = 1

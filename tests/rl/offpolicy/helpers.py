@@ -15,6 +15,7 @@ def tiny_config(tmp_path: Path, algo: str = "matd3", **kw: Any) -> OffPolicyConf
         "scenario": "paper-s",
         "timesteps": 320,
         "seed": 0,
+        "copies_factor": 1,
         "out": str(tmp_path / algo),
         "buffer_size": 1_000,
         "batch_size": 16,

@@ -23,9 +23,10 @@ def test_planner_train_algo(tmp_path: Path) -> None:
            "--timesteps", "300", "--seed", "3", "--out", str(out), "--no-progress"]  # fmt: skip
     proc = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, timeout=300)
     assert proc.returncode == 0, proc.stdout + proc.stderr
+    # 4 x 8 paper-s copies of 4 drones: 128 agent-steps a vector step, 3 of them
     assert "agent-steps/s" in proc.stdout and "paper-s: reward" in proc.stdout
     side = json.loads((out / "policy.json").read_text())
-    assert side["algo"] == algo and side["seed"] == 3 and side["timesteps"] == 320
+    assert side["algo"] == algo and side["seed"] == 3 and side["timesteps"] == 384
     assert side["command"] == (
         f"planner train --algo {algo} --scenario paper-s --timesteps 300 --seed 3 "
         f"--out {out} --device cpu"
