@@ -3,12 +3,14 @@
 Usage::
 
     .venv/bin/python benchmarks/bench_mip.py [--sizes 4,6,8,10,12,14] [--seeds 3]
-        [--limit 60] [--scores]
+        [--limit 60] [--scores] [--cp-sat-only]
 
 Part 1 generates ``paper-s`` instances with ``parking_points`` replaced (two trucks, two
 drones each, 2-4 customers per stop) and solves each with ``time_limit=limit``; it prints
 the median time to proven optimality per size (a run that does not prove counts as the
-limit) and stops growing once no seed of a size was proved. Part 2 (``--scores``) runs
+limit), which part proved it (``DP``: the subset DP alone; ``CP-SAT``: CP-SAT, with the
+DP's cuts unless ``--cp-sat-only`` switches the DP off) and stops growing once no seed of
+a size was proved. Part 2 (``--scores``) runs
 greedy, mip at 10 s and mip at 60 s on ``instances/paper-{s,m,l}.json``.
 """
 
@@ -30,27 +32,31 @@ from planner.solvers.result import Status
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def size_table(sizes: list[int], seeds: int, limit: float) -> None:
-    print("| parking points | customers (per seed) | proved | median s | times s | gaps % |")
-    print("| --- | --- | --- | --- | --- | --- |")
+def size_table(sizes: list[int], seeds: int, limit: float, cp_sat_only: bool = False) -> None:
+    print("| parking points | customers (per seed) | proved | by | median s | times s | gaps % |")
+    print("| --- | --- | --- | --- | --- | --- | --- |")
+    params = {"subsets": not cp_sat_only}
     for n in sizes:
         config = dataclasses.replace(preset_config("paper-s"), parking_points=n)
-        times, customers, gaps, proved = [], [], [], 0
+        times, customers, gaps, by, proved = [], [], [], [], 0
         for seed in range(seeds):
             inst = generate(config, seed)
             customers.append(len(inst.customers))
             start = time.perf_counter()
-            res = solve_mip(inst, time_limit=limit, seed=0)
+            res = solve_mip(inst, time_limit=limit, seed=0, params=params)
             took = time.perf_counter() - start
             ok = res.status is Status.OPTIMAL
             proved += ok
             times.append(took if ok else limit)
             gaps.append(100 * (res.gap or 0.0))
+            dp = res.info.get("subsets", {}).get("proved", False)
+            by.append("-" if not ok else "DP" if dp else "CP-SAT")
         med = statistics.median(times)
         cust = "/".join(map(str, customers))
         shown = ", ".join(f"{t:.1f}" for t in times)
         gap = ", ".join(f"{g:.2f}" for g in gaps)
-        print(f"| {n} | {cust} | {proved}/{seeds} | {med:.1f} | {shown} | {gap} |", flush=True)
+        row = f"| {n} | {cust} | {proved}/{seeds} | {', '.join(by)} | {med:.1f} | {shown} | {gap} |"
+        print(row, flush=True)
         if proved == 0:
             break
 
@@ -77,11 +83,13 @@ def main() -> None:
     ap.add_argument("--limit", type=float, default=60.0)
     ap.add_argument("--scores", action="store_true")
     ap.add_argument("--no-sizes", action="store_true")
+    ap.add_argument("--cp-sat-only", action="store_true", help="switch the subset DP off")
     args = ap.parse_args()
     date = subprocess.run(["date", "-u"], capture_output=True, text=True).stdout.strip()
     print(f"machine: 2-core CPU (shared); date: {date}\n")
     if not args.no_sizes:
-        size_table([int(s) for s in args.sizes.split(",")], args.seeds, args.limit)
+        sizes = [int(s) for s in args.sizes.split(",")]
+        size_table(sizes, args.seeds, args.limit, args.cp_sat_only)
         print()
     if args.scores:
         score_table()
