@@ -6,8 +6,10 @@ Usage::
     .venv/bin/python benchmarks/bench_rl_env.py --design   # action set x dynamics
 
 Speed is agent-steps per second with uniform random actions (drawn ahead in one block for
-every env, mpe2 included), one process, one thread, each row with its ratio to mpe2's
-simple_spread_v3 (N=3) measured in the same run. "core" is the simulation plus every
+every env, mpe2 included; uniform in the box for continuous commands), one process, one
+thread, for each action set of ``--actions`` (default: continuous and 8dir), each row with
+its ratio to mpe2's simple_spread (v4, or v3 on mpe2 < 1.2; N=3) timed in the same run just
+before and after the row's scenario. "core" is the simulation plus every
 drone's local observation; "parallel" is the PettingZoo ParallelEnv (dicts per agent);
 "vec" is the training VecEnv (:class:`rl.envs.vec_env.DroneVecEnv`, ``[local | global]`` slot
 observations, about 32 slots: ``32 // drones`` copies, at least one). The numba kernels are
@@ -19,6 +21,7 @@ and collisions.
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import time
 from typing import Any
@@ -37,18 +40,27 @@ from rl.sim.world import make_layout
 
 class Actions:
     """Uniform random actions drawn ahead in one block (then cycled), so that every timed
-    loop, mpe2's included, measures the environment rather than the random generator."""
+    loop, mpe2's included, measures the environment rather than the random generator.
+
+    ``n_actions`` discrete indices, or with ``n_actions == 0`` float32 commands uniform in
+    ``[-1, 1]^2`` (the continuous action box).
+    """
 
     def __init__(self, n_actions: int, width: int, rows: int = 4096) -> None:
-        self.table = np.random.default_rng(0).integers(0, n_actions, (rows, width))
-        self.lists = self.table.tolist()
+        rng = np.random.default_rng(0)
+        if n_actions:
+            self.table = rng.integers(0, n_actions, (rows, width))
+            self.lists: list[list[Any]] = self.table.tolist()
+        else:
+            self.table = rng.uniform(-1.0, 1.0, (rows, width, 2)).astype(np.float32)
+            self.lists = [list(row) for row in self.table]
         self.i = -1
 
     def array(self) -> np.ndarray:
         self.i = (self.i + 1) % len(self.table)
         return self.table[self.i]
 
-    def dict_for(self, agents: list[str]) -> dict[str, int]:
+    def dict_for(self, agents: list[str]) -> dict[str, Any]:
         self.i = (self.i + 1) % len(self.table)
         return dict(zip(agents, self.lists[self.i], strict=False))
 
@@ -83,8 +95,7 @@ def bench_mpe2(seconds: float) -> float | None:
     return steps / (time.perf_counter() - t0)
 
 
-def bench_core(cfg: ScenarioConfig, seconds: float) -> float:
-    opt = EnvOptions()
+def bench_core(cfg: ScenarioConfig, opt: EnvOptions, seconds: float) -> float:
     rng = np.random.default_rng(0)
     sim = DroneSim(make_layout(cfg, rng, opt), opt)
     actions = Actions(opt.n_actions, sim.n)
@@ -98,10 +109,10 @@ def bench_core(cfg: ScenarioConfig, seconds: float) -> float:
     return steps / (time.perf_counter() - t0)
 
 
-def bench_parallel(cfg: ScenarioConfig, seconds: float) -> float:
-    env = parallel_env(cfg, seed=0)
+def bench_parallel(cfg: ScenarioConfig, opt: EnvOptions, seconds: float) -> float:
+    env = parallel_env(cfg, seed=0, options=opt)
     env.reset(seed=0)
-    actions = Actions(env.options.n_actions, cfg.n_drones)
+    actions = Actions(opt.n_actions, cfg.n_drones)
     steps, t0 = 0, time.perf_counter()
     while time.perf_counter() - t0 < seconds:
         if not env.agents:
@@ -112,10 +123,10 @@ def bench_parallel(cfg: ScenarioConfig, seconds: float) -> float:
     return steps / (time.perf_counter() - t0)
 
 
-def bench_vec(cfg: ScenarioConfig, seconds: float) -> float:
-    venv = DroneVecEnv([cfg] * max(1, 32 // cfg.n_drones), EnvOptions(), seed=0)
+def bench_vec(cfg: ScenarioConfig, opt: EnvOptions, seconds: float) -> float:
+    venv = DroneVecEnv([cfg] * max(1, 32 // cfg.n_drones), opt, seed=0)
     venv.reset()
-    actions = Actions(venv.options.n_actions, venv.num_envs)
+    actions = Actions(opt.n_actions, venv.num_envs)
     steps, t0 = 0, time.perf_counter()
     while time.perf_counter() - t0 < seconds:
         venv.step_async(actions.array())
@@ -130,22 +141,51 @@ def scaling_scenario(n: int) -> ScenarioConfig:
                           customer_max_km=3.0)  # fmt: skip
 
 
-def speed(seconds: float) -> dict[str, float | None]:
+def speed(
+    seconds: float, action_sets: list[str], only: list[str] | None = None
+) -> dict[str, float | None]:
+    """Agent-steps/s of every row for each action set, with mpe2 timed in the same run.
+
+    mpe2 is timed again before every scenario and once after the last; each row is then
+    compared with the mean of the two mpe2 timings around its scenario
+    (``mpe2_before_<scenario>``), so that a change of the machine's load during the run
+    moves both sides of a ratio alike.
+    """
     configs = {**PAPER_SCENARIOS, **{f"drones{n}": scaling_scenario(n) for n in (4, 16, 32, 64)}}
-    for cfg in configs.values():  # compile or load the kernels (every array layout) first
-        bench_core(cfg, 0.01), bench_parallel(cfg, 0.01), bench_vec(cfg, 0.01)
-    out: dict[str, float | None] = {"mpe2_simple_spread_N3": bench_mpe2(seconds)}
+    configs = {k: v for k, v in configs.items() if not only or k in only}
+    options = {a: EnvOptions(actions=a) for a in action_sets}  # type: ignore[arg-type]
+    for opt in options.values():  # compile or load the kernels (every array layout) first
+        for cfg in configs.values():
+            bench_core(cfg, opt, 0.01), bench_parallel(cfg, opt, 0.01), bench_vec(cfg, opt, 0.01)
+    out: dict[str, float | None] = {}
     for name, cfg in configs.items():
-        label = f"{name}_c{cfg.n_customers}_o{cfg.n_obstacles}"
-        out[f"{label}_core"] = bench_core(cfg, seconds)
-        out[f"{label}_parallel"] = bench_parallel(cfg, seconds)
-        out[f"{label}_vec"] = bench_vec(cfg, seconds)
+        out[f"mpe2_before_{name}"] = bench_mpe2(seconds)
+        for a, opt in options.items():
+            label = f"{name}_c{cfg.n_customers}_o{cfg.n_obstacles}_{a}"
+            out[f"{label}_core"] = bench_core(cfg, opt, seconds)
+            out[f"{label}_parallel"] = bench_parallel(cfg, opt, seconds)
+            out[f"{label}_vec"] = bench_vec(cfg, opt, seconds)
+    out["mpe2_after_all"] = bench_mpe2(seconds)
+    return out
+
+
+def ratios(res: dict[str, float | None]) -> dict[str, float | None]:
+    """Each row's agent-steps/s over the mean mpe2 rate timed around its scenario."""
+    keys = list(res)
+    marks = [k for k in keys if k.startswith("mpe2_")]
+    out: dict[str, float | None] = {}
+    for a, b in itertools.pairwise(marks):
+        base = [res[a], res[b]]
+        ref = sum(base) / 2 if None not in base else None  # type: ignore[operator]
+        for k in keys[keys.index(a) + 1 : keys.index(b)]:
+            v = res[k]
+            out[k] = v / ref if v and ref else None
     return out
 
 
 def design(episodes: int) -> list[dict[str, object]]:
     rows = []
-    for actions in ("8dir", "4dir"):
+    for actions in ("continuous", "8dir", "4dir"):
         for dynamics in ("kinematic", "damped"):
             opt = EnvOptions(actions=actions, dynamics=dynamics)  # type: ignore[arg-type]
             for sc in ("paper-s", "paper-m"):
@@ -163,17 +203,23 @@ def main() -> None:
     ap.add_argument("--design", action="store_true")
     ap.add_argument("--episodes", type=int, default=20)
     ap.add_argument("--json", action="store_true", help="also print the results as JSON")
+    ap.add_argument("--actions", nargs="+", default=["continuous", "8dir"],
+                    choices=["continuous", "8dir", "4dir"], help="action sets to time")  # fmt: skip
+    ap.add_argument("--only", nargs="+", help="time only these rows (paper-s, drones64, ...)")
     args = ap.parse_args()
     if args.design:
         print(json.dumps(design(args.episodes), indent=1))
         return
-    res = speed(args.seconds)
-    base = res["mpe2_simple_spread_N3"]
+    res = speed(args.seconds, args.actions, args.only)
+    ratio = ratios(res)
     for k, v in res.items():
-        ratio = f"  ({v / base:.2f}x mpe2)" if base and v else ""
-        print(f"{k:40s} {v:12.0f} agent-steps/s{ratio}" if v else f"{k:40s} n/a")
+        x = ratio.get(k)
+        shown = f"{v:12.0f} agent-steps/s" if v else "         n/a"
+        print(f"{k:44s} {shown}" + (f"  ({x:.2f}x mpe2)" if x else ""))
+    low = {k: x for k, x in ratio.items() if x is not None and x < 10.0}
+    print(f"rows below 10x mpe2: {len(low)}" + (f" {low}" if low else ""))
     if args.json:
-        print(json.dumps(res))
+        print(json.dumps({"rates": res, "ratios": ratio}))
 
 
 if __name__ == "__main__":

@@ -22,6 +22,7 @@ DONE or LOST and is truncated after ``max_steps`` steps.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -30,6 +31,7 @@ import numpy as np
 from rl.sim.config import EnvOptions
 from rl.sim.geometry import Geodesics, Obstacles
 from rl.sim.kernels import step as ks
+from rl.sim.kernels.dispatch import entry
 from rl.sim.kernels.params import (
     DONE,
     FLYING,
@@ -152,6 +154,8 @@ class DroneSim:
         self.current: list[FlightRecord | None] = [None] * n
         #: Constant inputs of the observation kernels (filled by :mod:`rl.sim.observations`).
         self.obs_cache: tuple[Any, ...] | None = None
+        #: The observation kernels' entry points for this simulation's argument types.
+        self.obs_entries: dict[str, Callable[..., Any]] = {}
         self._allowed = np.ascontiguousarray(layout.allowed, dtype=bool)
         self._rewards = np.ascontiguousarray(layout.rewards, dtype=float)
         self._world = (customers, truck, self._rewards, self._allowed, self.geo.targets,
@@ -169,6 +173,11 @@ class DroneSim:
                        self.load_left, self.served, self.served_by, self.served_min,
                        self.in_contact, self.G, self.W, self.move_ok, self.phi,
                        self._gpos)  # fmt: skip
+        self._continuous = options.continuous
+        par, ipar = self.params
+        self._step_args = (par, ipar, self.dirs, self._state, self._world, self.obstacles.geom,
+                           self._events)  # fmt: skip
+        self._step_fn: Callable[..., Any] | None = None
 
     # -- derived quantities ---------------------------------------------------------------
     @property
@@ -188,7 +197,8 @@ class DroneSim:
         """Recompute geodesics from the drones and the obstacle action mask."""
         g = self.geo
         ks.refresh(self.pos, self._gpos, self.dirs, self.step_km, g.targets, g.vertices, g.tv,
-                   self.obstacles.geom, self.G, self.W, self.move_ok)  # fmt: skip
+                   self.obstacles.geom, self.G, self.W, self.move_ok,
+                   self.opt.continuous)  # fmt: skip
 
     # -- the step ---------------------------------------------------------------------------
     def step(self, actions: np.ndarray) -> tuple[np.ndarray, bool, bool]:
@@ -205,18 +215,17 @@ class DroneSim:
         -------
         rewards, terminated, truncated
         """
-        if self.opt.continuous:
+        if self._continuous:
             cmd = np.ascontiguousarray(actions, dtype=np.float64).reshape(self.n, 2)
             a = self._no_act
         else:
-            a = np.asarray(actions).astype(np.int64, copy=False).reshape(self.n)
+            a = np.ascontiguousarray(actions, dtype=np.int64).reshape(self.n)
             cmd = self._no_cmd
         self.t += 1
-        par, ipar = self.params
-        r, terminated, truncated, launch, lx, ly, counts = ks.step(
-            a, cmd, self.t, par, ipar, self.dirs, self._state, self._world, self.obstacles.geom,
-            self._events,
-        )  # fmt: skip
+        args = (a, cmd, self.t, *self._step_args)
+        if self._step_fn is None:  # resolved once: the arguments keep their types
+            self._step_fn = entry(ks.step, args)
+        r, terminated, truncated, launch, lx, ly, counts = self._step_fn(*args)
         st = self.stats
         st.blocked += counts[0]
         st.redundant += counts[1]

@@ -36,6 +36,7 @@ import numpy as np
 from rl.sim.config import EnvOptions
 from rl.sim.drone_sim import DIRECTIONS, FLYING, READY, DroneSim
 from rl.sim.kernels import observations as kernels_obs
+from rl.sim.kernels.dispatch import entry
 from rl.sim.kernels.observations import (
     CUSTOMER_STATE,
     DRONE_STATE,
@@ -114,6 +115,21 @@ def action_mask(sim: DroneSim) -> np.ndarray:
     return mask
 
 
+def _call(sim: DroneSim, name: str, kernel: Any, args: tuple[Any, ...]) -> None:
+    """Run observation ``kernel`` on ``args`` through its entry point resolved once per
+    simulation (:func:`rl.sim.kernels.dispatch.entry`), or through numba's dispatcher when the
+    output buffer is not a C-contiguous float32 array (its type would differ)."""
+    out = args[0]
+    if not (out.dtype == np.float32 and out.flags.c_contiguous):
+        kernel(*args)
+        return
+    fns = sim.obs_entries
+    fn = fns.get(name)
+    if fn is None:
+        fn = fns[name] = entry(kernel, args)
+    fn(*args)
+
+
 def local_obs(
     sim: DroneSim, out: np.ndarray | None = None, rows: np.ndarray | None = None
 ) -> np.ndarray:
@@ -122,10 +138,13 @@ def local_obs(
     With ``rows`` (drone indices) only those drones' observations, in that order.
     """
     par, ipar, state, world, geo, n_local, _ = _prepared(sim)
-    idx = sim.drone_index if rows is None else np.asarray(rows, dtype=np.int64)
+    idx = sim.drone_index if rows is None else np.ascontiguousarray(rows, dtype=np.int64)
     if out is None:
         out = np.empty((len(idx), n_local), dtype=np.float32)
-    kernels_obs.local_obs(out, idx, sim.t, par, ipar, state, world, geo)
+    if out.ndim == 2:
+        _call(sim, "local", kernels_obs.local_obs, (out, idx, sim.t, par, ipar, state, world, geo))
+    else:
+        kernels_obs.local_obs(out, idx, sim.t, par, ipar, state, world, geo)
     return out
 
 
@@ -134,12 +153,20 @@ def global_state(sim: DroneSim, out: np.ndarray | None = None) -> np.ndarray:
     par, ipar, state, world, geo, _, n_global = _prepared(sim)
     if out is None:
         out = np.empty(n_global, dtype=np.float32)
-    kernels_obs.global_state(out, sim.t, par, ipar, state, world, geo)
+    if out.ndim == 1:
+        _call(sim, "global", kernels_obs.global_state, (out, sim.t, par, ipar, state, world, geo))
+    else:
+        kernels_obs.global_state(out, sim.t, par, ipar, state, world, geo)
     return out
 
 
 def slot_obs(sim: DroneSim, out: np.ndarray) -> np.ndarray:
     """Training slot rows ``[local | global]``, ``(N, local_size + global_size)``, into ``out``."""
     par, ipar, state, world, geo, n_local, _ = _prepared(sim)
-    kernels_obs.slot_obs(out, n_local, sim.t, par, ipar, state, world, geo)
+    if out.ndim == 2:
+        _call(
+            sim, "slot", kernels_obs.slot_obs, (out, n_local, sim.t, par, ipar, state, world, geo)
+        )
+    else:
+        kernels_obs.slot_obs(out, n_local, sim.t, par, ipar, state, world, geo)
     return out

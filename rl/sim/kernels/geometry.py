@@ -60,6 +60,92 @@ def inside_concave(qx: float, qy: float, cverts: np.ndarray, coff: np.ndarray) -
     return False
 
 
+#: :func:`segments_from` builds the pieces' view cones for calls with at least this many ends.
+CONE_MIN_ENDS = 4
+#: Relative angular margin (radians, squared below) of the cone test: only ends this far
+#: outside a piece's cone skip its exact test, far beyond floating-point error.
+CONE_MARGIN = 1e-7
+_NO_CONES = np.zeros((0, 5))
+
+
+@njit(cache=True)
+def _cones(
+    ax: float, ay: float, verts: np.ndarray, valid: np.ndarray, box: np.ndarray
+) -> np.ndarray:
+    """``(pieces, 5)``: the extreme vertex directions ``d_lo, d_hi`` of each convex piece seen
+    from ``a`` and a flag (1.0) when ``a`` lies clearly outside the piece's box, so that the
+    piece fills a cone narrower than a half-plane (else 0.0: no cone, always the exact test).
+    """
+    out = np.zeros((box.shape[0], 5))
+    for p in range(box.shape[0]):
+        if (
+            box[p, 0] - 1e-6 <= ax <= box[p, 2] + 1e-6
+            and box[p, 1] - 1e-6 <= ay <= box[p, 3] + 1e-6
+        ):
+            continue
+        lox, loy, hix, hiy, first = 0.0, 0.0, 0.0, 0.0, True
+        for v in range(verts.shape[1]):
+            if not valid[p, v]:
+                continue
+            dx, dy = verts[p, v, 0] - ax, verts[p, v, 1] - ay
+            if first:
+                lox, loy, hix, hiy, first = dx, dy, dx, dy, False
+                continue
+            if lox * dy - loy * dx < 0.0:  # d is clockwise of d_lo
+                lox, loy = dx, dy
+            if hix * dy - hiy * dx > 0.0:  # d is counter-clockwise of d_hi
+                hix, hiy = dx, dy
+        out[p, 0], out[p, 1], out[p, 2], out[p, 3], out[p, 4] = lox, loy, hix, hiy, 1.0
+    return out
+
+
+@njit(cache=True, inline="always")
+def _outside_cone(cone: np.ndarray, ux: float, uy: float, uu: float) -> bool:
+    """Whether direction ``u`` (``uu = |u|^2``) lies clearly outside the cone ``d_lo .. d_hi``."""
+    m2 = CONE_MARGIN * CONE_MARGIN * uu
+    c1 = cone[0] * uy - cone[1] * ux
+    if c1 < 0.0 and c1 * c1 > m2 * (cone[0] * cone[0] + cone[1] * cone[1]):
+        return True
+    c2 = ux * cone[3] - uy * cone[2]
+    return c2 < 0.0 and c2 * c2 > m2 * (cone[2] * cone[2] + cone[3] * cone[3])
+
+
+@njit(cache=True, inline="always")
+def _sat_hit(
+    p: int,
+    ax: float,
+    ay: float,
+    bx: float,
+    by: float,
+    verts: np.ndarray,
+    normals: np.ndarray,
+    valid: np.ndarray,
+    pmin: np.ndarray,
+    pmax: np.ndarray,
+) -> bool:
+    """Separating-axis test of the segment ``a -> b`` against convex piece ``p``: the piece's
+    edge normals, then the segment's own normal; True when no axis separates them."""
+    for v in range(verts.shape[1]):
+        if not valid[p, v]:
+            continue
+        nx, ny = normals[p, v, 0], normals[p, v, 1]
+        pa, pb = ax * nx + ay * ny, bx * nx + by * ny
+        if max(pa, pb) <= pmin[p, v] + EPS or pmax[p, v] <= min(pa, pb) + EPS:
+            return False
+    mx, my = -(by - ay), bx - ax
+    ml = math.hypot(mx, my)
+    if ml > 1e-12:
+        mx, my = mx / ml, my / ml
+        c = ax * mx + ay * my
+        lo, hi = np.inf, -np.inf
+        for v in range(verts.shape[1]):
+            pv = verts[p, v, 0] * mx + verts[p, v, 1] * my
+            lo, hi = min(lo, pv), max(hi, pv)
+        if hi <= c + EPS or lo >= c - EPS:
+            return False
+    return True
+
+
 @njit(cache=True)
 def segments_from(
     ax: float,
@@ -70,55 +156,41 @@ def segments_from(
 ) -> None:
     """Whether each segment ``a -> ends[j]`` meets the interior of an obstacle (``out[j]``).
 
-    Separating-axis test against every convex piece whose bounding box it overlaps (the
-    piece's edge normals and the segment's normal are the candidate axes), then, for
-    triangulated concave polygons, whether its midpoint is strictly inside (a segment along
-    an internal diagonal touches its triangles only on their boundaries). One origin and
-    many ends per call: the loop over ends then compiles to code about 3x faster than one
-    call per segment.
+    Separating-axis test (:func:`_sat_hit`) against every convex piece whose bounding box
+    it overlaps, then, for triangulated concave polygons, whether its midpoint is strictly
+    inside (a segment along an internal diagonal touches its triangles only on their
+    boundaries). One origin and many ends per call, piece by piece over all ends (the
+    piece's box stays in registers); ends already blocked skip the later pieces. With many
+    ends, each piece's cone as seen from ``a`` is built once (:func:`_cones`) and ends
+    clearly outside it skip the separating-axis test, which would find the same
+    separation: the answers are those of testing every piece.
     """
     verts, normals, valid, pmin, pmax, box, cverts, coff = geom
-    for j in range(ends.shape[0]):
-        bx, by = ends[j, 0], ends[j, 1]
-        slox, sloy, shix, shiy = min(ax, bx), min(ay, by), max(ax, bx), max(ay, by)
-        mx, my, c, okm, have_m = 0.0, 0.0, 0.0, False, False
-        hit = False
-        for p in range(box.shape[0]):
+    ne = ends.shape[0]
+    for j in range(ne):
+        out[j] = False
+    cones = _cones(ax, ay, verts, valid, box) if ne >= CONE_MIN_ENDS else _NO_CONES
+    for p in range(box.shape[0]):
+        b0, b1, b2, b3 = box[p, 0], box[p, 1], box[p, 2], box[p, 3]
+        cone = p < cones.shape[0] and cones[p, 4] > 0.0
+        for j in range(ne):
+            if out[j]:
+                continue
+            bx, by = ends[j, 0], ends[j, 1]
             if not (
-                slox < box[p, 2] and sloy < box[p, 3] and shix > box[p, 0] and shiy > box[p, 1]
+                min(ax, bx) < b2 and min(ay, by) < b3 and max(ax, bx) > b0 and max(ay, by) > b1
             ):
                 continue
-            separated = False
-            for v in range(verts.shape[1]):
-                if not valid[p, v]:
-                    continue
-                nx, ny = normals[p, v, 0], normals[p, v, 1]
-                pa, pb = ax * nx + ay * ny, bx * nx + by * ny
-                if max(pa, pb) <= pmin[p, v] + EPS or pmax[p, v] <= min(pa, pb) + EPS:
-                    separated = True
-                    break
-            if separated:
+            ux, uy = bx - ax, by - ay
+            if cone and _outside_cone(cones[p], ux, uy, ux * ux + uy * uy):
                 continue
-            if not have_m:  # the segment's own axis, normalised only when a piece needs it
-                have_m = True
-                mx, my = -(by - ay), bx - ax
-                ml = math.hypot(mx, my)
-                okm = ml > 1e-12
-                if okm:
-                    mx, my = mx / ml, my / ml
-                    c = ax * mx + ay * my
-            if okm:
-                lo, hi = np.inf, -np.inf
-                for v in range(verts.shape[1]):
-                    pv = verts[p, v, 0] * mx + verts[p, v, 1] * my
-                    lo, hi = min(lo, pv), max(hi, pv)
-                if hi <= c + EPS or lo >= c - EPS:
-                    continue
-            hit = True
-            break
-        if not hit and len(coff) > 1 and box.shape[0] > 0:
-            hit = inside_concave(0.5 * (ax + bx), 0.5 * (ay + by), cverts, coff)
-        out[j] = hit
+            out[j] = _sat_hit(p, ax, ay, bx, by, verts, normals, valid, pmin, pmax)
+    if len(coff) > 1 and box.shape[0] > 0:
+        for j in range(ne):
+            if not out[j]:
+                out[j] = inside_concave(
+                    0.5 * (ax + ends[j, 0]), 0.5 * (ay + ends[j, 1]), cverts, coff
+                )
 
 
 @njit(cache=True)
@@ -210,6 +282,13 @@ def rays(
     return out
 
 
+@njit(cache=True, inline="always")
+def _length(x: float, y: float, fast: bool) -> float:
+    """``|(x, y)|``: ``math.hypot``, or with ``fast`` the plain square root (see
+    :func:`geodesic_row`)."""
+    return math.sqrt(x * x + y * y) if fast else math.hypot(x, y)
+
+
 @njit(cache=True)
 def geodesic_row(
     px: float,
@@ -224,6 +303,7 @@ def geodesic_row(
     d_v: np.ndarray,
     blocked_v: np.ndarray,
     blocked_t: np.ndarray,
+    fast: bool = False,
 ) -> None:
     """Geodesic distance ``dist (t,)`` and waypoint direction ``way (t, 2)`` from one point.
 
@@ -232,20 +312,26 @@ def geodesic_row(
     ``tv[target, v]`` (target-major: the scan over vertices reads contiguous memory).
     ``vis``, ``d_v``, ``blocked_v`` (one entry per vertex) and
     ``blocked_t`` (one per target) are scratch buffers.
+
+    ``fast`` measures lengths as ``sqrt(x * x + y * y)`` instead of ``math.hypot`` (about 9x
+    faster here, within an ulp of it): the continuous action set uses it; the discrete ones
+    keep hypot, so that their recorded episodes and shipped policies see the same bits.
     """
     segments_from(px, py, verts, geom, blocked_v)
     segments_from(px, py, targets, geom, blocked_t)
     n_vis = 0
     for v in range(verts.shape[0]):
-        dv = math.hypot(verts[v, 0] - px, verts[v, 1] - py)
-        if dv > 1e-9 and not blocked_v[v]:
+        if blocked_v[v]:
+            continue
+        dv = _length(verts[v, 0] - px, verts[v, 1] - py, fast)
+        if dv > 1e-9:
             vis[n_vis], d_v[n_vis] = v, dv
             n_vis += 1
     for t in range(targets.shape[0]):
         wx, wy = targets[t, 0] - px, targets[t, 1] - py
         d, norm = np.inf, -1.0
         if not blocked_t[t]:
-            d = norm = math.hypot(wx, wy)
+            d = norm = _length(wx, wy, fast)
         # A visible target is reached straight: a detour via a vertex is longer by the
         # triangle inequality (far beyond the 1e-12 margin), so only hidden targets scan
         # the vertices; invisible vertices add inf and never win, so only the visible ones
@@ -260,7 +346,7 @@ def geodesic_row(
             wx, wy = verts[best, 0] - px, verts[best, 1] - py
         dist[t] = d
         if norm < 0:
-            norm = math.hypot(wx, wy)
+            norm = _length(wx, wy, fast)
         if norm > 1e-12:
             way[t, 0], way[t, 1] = wx / norm, wy / norm
         else:

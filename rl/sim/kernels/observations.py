@@ -185,12 +185,21 @@ def _drones(
         return
     speed = par[STEP_KM] / par[DT_MIN]
     base = SELF_TRUCK + PER_CUSTOMER * ipar[K_CUST]
-    dd, jdx = np.empty(n), np.empty(md, dtype=np.int64)
+    dd, d2, jdx = np.empty(n), np.empty(n), np.empty(md, dtype=np.int64)
     for r in range(rows.shape[0]):
         i = rows[r]
         for j in range(n):
             ox, oy = pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1]
-            dd[j] = math.hypot(ox, oy) if status[j] == FLYING and j != i else np.inf
+            d2[j] = ox * ox + oy * oy if status[j] == FLYING and j != i else np.inf
+        # Only drones within a hair of the M-th smallest squared distance can be among the M
+        # nearest by (exact, slow) hypot: the others get inf, the selection is unchanged.
+        m = _nearest(d2, jdx)
+        cut = d2[jdx[m - 1]] * (1.0 + 1e-6) + 1e-18 if m == md else np.inf
+        for j in range(n):
+            if d2[j] <= cut and d2[j] < np.inf:
+                dd[j] = math.hypot(pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1])
+            else:
+                dd[j] = np.inf
         for s in range(min(_nearest(dd, jdx), n - 1)):
             j = jdx[s]
             if not math.isfinite(dd[j]):

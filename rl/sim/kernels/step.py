@@ -119,13 +119,15 @@ def refresh(
     g: np.ndarray,
     w: np.ndarray,
     move_ok: np.ndarray,
+    fast: bool,
 ) -> None:
     """Geodesics from the drones (``g``, ``w``) and which moves stay clear (``move_ok``).
 
     They depend on the position only, so a drone still where it was at its last refresh
     (``gpos``: parked, loading, lost, hovering) keeps its rows; the others are recomputed.
     With continuous actions ``move_ok`` has no column (and ``dirs`` only the hover row):
-    only the geodesics are computed.
+    only the geodesics are computed, with ``fast`` lengths
+    (:func:`rl.sim.kernels.geometry.geodesic_row`).
     """
     nv, na = gverts.shape[0], move_ok.shape[1]
     vis, d_v = np.empty(nv, dtype=np.int64), np.empty(nv)
@@ -136,7 +138,9 @@ def refresh(
         px, py = pos[i, 0], pos[i, 1]
         if px == gpos[i, 0] and py == gpos[i, 1]:
             continue
-        geodesic_row(px, py, targets, gverts, tv, geom, g[i], w[i], vis, d_v, blocked_v, blocked_t)
+        geodesic_row(
+            px, py, targets, gverts, tv, geom, g[i], w[i], vis, d_v, blocked_v, blocked_t, fast
+        )
         gpos[i, 0], gpos[i, 1] = px, py
         if na == 0:
             continue
@@ -387,7 +391,8 @@ def step(
     n_lost = drain_batteries(status, battery, ev_lost, par[W_BATTERY], par[W_STEP], r)
     n_coll = collisions(pos, status, truck[0], truck[1], in_contact, par, r)
     # Shaping towards the target, measured against the targets before this step's events.
-    refresh(pos, gpos, dirs, par[STEP_KM], targets, gverts, tv, geom, g, w, move_ok)
+    refresh(pos, gpos, dirs, par[STEP_KM], targets, gverts, tv, geom, g, w, move_ok,
+            ipar[CONTINUOUS] != 0)  # fmt: skip
     phi_pre = potential(g, served_before, carrying | delivered, allowed)
     for i in range(n):
         if movers[i]:
