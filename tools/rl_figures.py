@@ -275,6 +275,7 @@ def figure6(data: dict[str, Any], png: Path) -> bool:
         for ax, size in zip(axes[:2], ("paper-s", "paper-m"), strict=True):
             _band(ax, [_eval_curve(j, size) for j in mine], m, COLORS[m])
         _band(axes[2], [_curve(j, "episode_reward") for j in mine], m, COLORS[m])
+    _baselines(axes[:2], data, ("paper-s", "paper-m"))
     episodes = data["meta"].get("curve_episodes", "?")
     for ax, size in zip(axes[:2], ("paper-s", "paper-m"), strict=True):
         ax.set(title=f"{size}: evaluation during training ({episodes} episodes)",
@@ -289,6 +290,15 @@ def figure6(data: dict[str, Any], png: Path) -> bool:
     fig.savefig(png)
     plt.close(fig)
     return True
+
+
+def _baselines(axes: Any, data: dict[str, Any], sizes: Sequence[str]) -> None:
+    """Dashed lines at the scripted and random controllers' average reward (same seeds)."""
+    for ax, size in zip(axes, sizes, strict=True):
+        for j in table_evals(data):
+            if j["method"] in ("scripted", "random") and j["size"] == size:
+                ax.axhline(j["row"]["average_reward"], color=COLORS[j["method"]], ls="--",
+                           lw=1, label=j["method"])  # fmt: skip
 
 
 def make_figures(data: dict[str, Any], img: Path) -> list[Path]:
