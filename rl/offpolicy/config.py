@@ -61,10 +61,10 @@ class OffPolicyConfig:
     #: = 128 agent-steps per vector step, hence per gradient step).
     copies_factor: int = 4
     buffer_size: int = 50_000
-    batch_size: int = 256
+    batch_size: int = 128
     updates_per_step: int = 1
     learning_starts: int = 5_000
-    actor_lr: float = 1e-3
+    actor_lr: float = 3e-4
     critic_lr: float = 1e-3
     gamma: float = 0.99
     tau: float = 0.005

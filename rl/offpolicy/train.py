@@ -71,6 +71,9 @@ class _Run:
 
     steps: int = 0
     updates: int = 0
+    #: Copy-transitions written into this session's buffer (its ring cursor is this mod
+    #: capacity; a restore writes the saved rows afresh, oldest first).
+    written: int = 0
     prior_wall_s: float = 0.0
     commands: list[str] = field(default_factory=list)
     history: History = field(default_factory=new_history)
@@ -124,7 +127,8 @@ class _Trainer:
             "next": (r.next_curve, r.next_eval, r.next_ckpt), "episodes": list(r.episodes),
             "loss": self.learner.loss.state_dict(), "noise": self.learner.noise.state_dict(),
             "opt_actor": self.opt_actor.state_dict(), "opt_critic": self.opt_critic.state_dict(),
-            "buffer": self.buffer.state_dict() if self.cfg.checkpoint_buffer else None,
+            "written": r.written,
+            "buffer": self._buffer_rows() if self.cfg.checkpoint_buffer else None,
             "torch_rng": torch.get_rng_state(), "rng": self.rng.bit_generator.state,
             "env_rngs": self.env.rng_states(),
         }  # fmt: skip
@@ -141,10 +145,24 @@ class _Trainer:
         self.opt_actor.load_state_dict(state["opt_actor"])
         self.opt_critic.load_state_dict(state["opt_critic"])
         if state["buffer"] is not None:
-            self.buffer.load_state_dict(state["buffer"])
+            self.buffer.extend(state["buffer"].to(self.device))
+            r.written = len(state["buffer"])
         torch.set_rng_state(state["torch_rng"])
         self.rng.bit_generator.state = state["rng"]
         self.env.restart(state["env_rngs"])
+
+    def _buffer_rows(self) -> TensorDict:
+        """The filled rows of the replay buffer, oldest first (not its whole capacity).
+
+        Extending an empty buffer with them restores the same contents and the same
+        eviction order: the next write replaces the oldest row.
+        """
+        n = len(self.buffer)
+        cursor = self.run.written % self.cfg.buffer_size if n == self.cfg.buffer_size else 0
+        idx = (torch.arange(n) + cursor) % max(n, 1)
+        # the buffer's own "index" entry is where a row sits; it is rewritten on extend
+        rows: TensorDict = self.buffer.storage.get(idx).exclude("index").to("cpu")
+        return rows
 
     # -- one iteration ----------------------------------------------------------------------
     def collect(self) -> Transition:
@@ -170,6 +188,7 @@ class _Trainer:
                                               for k, v in nxt.items()}},
                                   batch_size=[env.n_copies]).to(self.device))  # fmt: skip
         self.buffer.extend(td)
+        self.run.written += env.n_copies
         self.run.steps += env.agent_steps
         self.run.episodes.extend(tr.episodes)
         return tr

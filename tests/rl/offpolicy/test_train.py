@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
+from tensordict import TensorDict
 
 from planner.model.errors import InputError
 from rl.offpolicy.checkpoint import checkpoint_path
@@ -58,18 +59,25 @@ def test_same_seed_same_policy(tmp_path: Path) -> None:
     assert any(not torch.equal(wa[k], wc[k]) for k in wa)
 
 
+def _buffer(out: Path) -> TensorDict:
+    rows: TensorDict = torch.load(checkpoint_path(out), weights_only=False)["buffer"]
+    return rows
+
+
 def test_checkpoint_and_resume(tmp_path: Path) -> None:
     # 3,200 agent-steps = 100 steps of each copy: every copy ends one paper-s episode
     cfg = tiny_config(tmp_path, timesteps=3_200, curve_every=320, checkpoint_every=1_600)
     first = train_offpolicy(cfg)
     ck = torch.load(checkpoint_path(first.out), weights_only=False)
-    assert ck["steps"] == 3_200 and ck["updates"] > 0 and len(ck["buffer"]["_storage"]) > 0
+    assert ck["steps"] == 3_200 and ck["updates"] > 0 and ck["written"] == 800
+    assert ck["buffer"].batch_size == torch.Size([800])  # the filled rows only
     curve = json.loads((first.out / "curve.json").read_text())["curve"]
     assert [p["timesteps"] for p in curve] == [3_200]
-    # resuming a finished run trains nothing: its policy is the checkpoint's
+    # resuming a finished run trains nothing: its policy and buffer are the checkpoint's
     again = train_offpolicy(replace(cfg, resume=True))
     wa, wb = _weights(first.policy_path), _weights(again.policy_path)
     assert all(torch.equal(wa[k], wb[k]) for k in wa)
+    assert (_buffer(again.out) == ck["buffer"]).all()
     more = train_offpolicy(replace(cfg, resume=True, timesteps=6_400))
     assert more.timesteps == 6_400 and more.wall_s >= first.wall_s
     side = json.loads((more.out / "policy.json").read_text())
@@ -77,6 +85,12 @@ def test_checkpoint_and_resume(tmp_path: Path) -> None:
     assert side["updates"] > ck["updates"]
     curve = json.loads((more.out / "curve.json").read_text())["curve"]
     assert curve[0]["timesteps"] == 3_200 and curve[-1]["timesteps"] == 6_400
+    # 1,600 rows written into 1,000: the ring evicted the first 600, oldest first
+    wrapped = _buffer(more.out)
+    assert wrapped.batch_size == torch.Size([1_000])
+    assert (wrapped[:200] == ck["buffer"][600:]).all()
+    train_offpolicy(replace(cfg, resume=True, timesteps=6_400))
+    assert (_buffer(more.out) == wrapped).all()
 
 
 def test_ctrl_c_saves_checkpoint_and_policy(tmp_path: Path) -> None:
