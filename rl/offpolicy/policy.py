@@ -9,6 +9,7 @@ The policy file ``NAME.pt`` holds the actor's weights and its sizes; the sidecar
 from __future__ import annotations
 
 import os
+import pickle
 from pathlib import Path
 from typing import Any
 
@@ -76,7 +77,7 @@ def load_offpolicy(path: str | Path) -> DeterministicActor:
         blob = torch.load(p, map_location="cpu", weights_only=True)
         net = ActorNet(int(blob["obs_dim"]), int(blob["hidden"]))
         net.load_state_dict(blob["state_dict"])
-    except (KeyError, RuntimeError, TypeError) as exc:
+    except (KeyError, RuntimeError, TypeError, ValueError, EOFError, pickle.UnpicklingError) as exc:
         raise InputError(f"not a MATD3/MADDPG actor ({exc})", field="policy", id=str(p)) from exc
     meta = read_sidecar(p)
     return DeterministicActor(net, sidecar_options(meta), meta)

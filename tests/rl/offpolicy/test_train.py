@@ -120,3 +120,9 @@ def test_bad_config_and_resume_raise_input_error(tmp_path: Path) -> None:
     with pytest.raises(InputError) as e:
         train_offpolicy(tiny_config(tmp_path, resume=True))
     assert e.value.field == "resume"
+    (tmp_path / "junk.pt").write_bytes(b"not a policy")
+    torch.save({"weights": 1}, tmp_path / "other.pt")
+    for bad in ("none.pt", "junk.pt", "other.pt"):  # missing, not torch, not an actor
+        with pytest.raises(InputError) as e:
+            load_offpolicy(tmp_path / bad)
+        assert e.value.field == "policy"
