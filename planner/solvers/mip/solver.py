@@ -36,6 +36,7 @@ from planner.solvers.mip.candidates import (
 from planner.solvers.mip.cpsat import make_solver, solve_stoppable
 from planner.solvers.mip.cuts import SubsetCuts
 from planner.solvers.mip.model import MipModel
+from planner.solvers.mip.splits import is_linear, search_splits
 from planner.solvers.mip.subsets import SubsetBound, slack, subset_bound
 from planner.solvers.params import above, at_least, parse_params
 from planner.solvers.progress import report as report_progress
@@ -73,6 +74,9 @@ class MipParams:
         Run the exact subset DP first (one or two trucks, at most 14 parking points):
         it proves the optimum when the best plan without balance is balanced, and
         otherwise gives CP-SAT its bound and split no-goods (``docs/mip.md``).
+    splits
+        When the DP's best plan is unbalanced, search the splits it left open exactly
+        first (two trucks, no delivery near the horizon; :mod:`~.splits`).
     """
 
     workers: int = WORKERS
@@ -82,6 +86,7 @@ class MipParams:
     log: bool = False
     same_duration: bool | None = None
     subsets: bool = True
+    splits: bool = True
 
     def __post_init__(self) -> None:
         at_least("workers", self.workers, 1)
@@ -219,7 +224,36 @@ class _Run:
             "proved": bool(self.proven),
             "seconds": round(self.budget.elapsed() - t0, 3),
         }
-        return self.proven
+        if self.opts.splits and not self.proven and self.data.n_trucks == 2:
+            self.proven = self.search_splits(sub, info)
+        return self.proven or self.infeasible
+
+    def search_splits(self, sub: SubsetBound, info: dict[str, Any]) -> bool:
+        """The exact split search (:mod:`~.splits`) on half the time left; True if proved.
+
+        Sets ``infeasible`` when it proves that no plan meets the balance.
+        """
+        t0 = self.budget.elapsed()
+        try:
+            cands = build_candidates(self.data, same_duration=True, budget=self.budget)
+        except CandidatesUnfinished:
+            return False
+        if not cands.exact or not is_linear(self.data, cands):
+            return False
+        budget = self.budget.sub(0.5 * self.budget.left())
+        incumbent = None if self.best is None else self.best[0]
+        finished, plan = search_splits(self.data, cands, sub, incumbent, budget)
+        proved = finished and (plan is not None or incumbent is not None)
+        if plan is not None:
+            proved = proved and bool(plan_score(self.data, cands, plan)[1])
+            self.offer(cands, plan)
+        self.infeasible = finished and plan is None and incumbent is None
+        info["splits"] = {
+            "finished": finished,
+            "proved": proved or self.infeasible,
+            "seconds": round(self.budget.elapsed() - t0, 3),
+        }
+        return proved
 
     def offer(self, cands: Candidates, plan: Plan) -> None:
         score, ok = plan_score(self.data, cands, plan)

@@ -81,7 +81,7 @@ class SubsetBound:
     labels: int
 
 
-class _Stops:
+class StopValues:
     """Each (truck, stop, candidate)'s duration and value as a function of arrival."""
 
     def __init__(self, data: PlanData, cands: Candidates, truck: int) -> None:
@@ -141,7 +141,7 @@ def route_frontiers(
     mask 0 is the empty route) and the number of labels kept.
     """
     n_p = data.n_parking
-    stops = _Stops(data, cands, truck)
+    stops = StopValues(data, cands, truck)
     travel = data.travel.tolist()
     to_end = data.to_end[truck].tolist()
     full = (1 << n_p) - 1
@@ -206,7 +206,7 @@ def subset_bound(
     fronts: list[list[list[Complete]]] = []
     labels = 0
     for v in range(n_v):
-        twin = next((u for u in range(v) if _same_truck(data, cands, u, v)), None)
+        twin = next((u for u in range(v) if same_truck(data, cands, u, v)), None)
         if twin is not None:
             fronts.append(fronts[twin])
             continue
@@ -258,7 +258,7 @@ def _two_trucks(
     return SubsetBound(float(best), Plan(routes, choice), feasible[0], bounds, labels)
 
 
-def _same_truck(data: PlanData, cands: Candidates, u: int, v: int) -> bool:
+def same_truck(data: PlanData, cands: Candidates, u: int, v: int) -> bool:
     """Whether trucks ``u`` and ``v`` have the same legs and candidates (same frontiers)."""
     return (
         cands.drones[u] == cands.drones[v]

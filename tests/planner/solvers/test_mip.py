@@ -73,7 +73,9 @@ def test_balance_needs_a_longer_stop() -> None:
     solver = cp_model.CpSolver()
     solver.parameters.num_workers = 1
     assert solver.solve(model.model) == cp_model.INFEASIBLE
-    forced = solve_mip(inst, time_limit=10, params={"same_duration": False})
+    # CP-SAT on Pareto schedules alone (the subset DP and split search off: they use
+    # balance-exact schedules whatever this mode says)
+    forced = solve_mip(inst, time_limit=10, params={"same_duration": False, "subsets": False})
     assert forced.status not in (Status.OPTIMAL, Status.INFEASIBLE)
     _check(inst)
 

@@ -117,24 +117,27 @@ def _split_brute_force(inst: Instance, keep: list[list[int]]) -> float:
     return float(best)
 
 
-def test_cuts_keep_the_optimum_when_the_balance_binds() -> None:
-    """The DP cannot prove these alone: CP-SAT with its cap and no-goods still finds the
-    brute-force optimum, having forbidden splits."""
+@pytest.mark.parametrize("splits", [True, False])
+def test_balance_binds(splits: bool) -> None:
+    """The DP cannot prove these alone. The split search proves the brute-force optimum;
+    without it, CP-SAT with the DP's cap and no-goods does, having forbidden splits."""
     forbade = 0
     for seed in (0, 2, 4, 7):
         kw = {"balance": 0.05, "objective": Objective(1, 0.02, 0.1, 0), "customers": (1, 3)}
         inst = tiny_instance(seed, **kw)  # type: ignore[arg-type]
         best, _ = brute_force(inst)
-        res = solve_mip(inst, time_limit=20, seed=0)
+        res = solve_mip(inst, time_limit=20, seed=0, params={"splits": splits})
         if best is None:
             assert res.status is Status.INFEASIBLE
             continue
         assert not res.info["subsets"]["proved"]
+        if splits:
+            assert res.info["splits"]["proved"]
         assert res.status is Status.OPTIMAL
         assert_allclose(res.score, best, rtol=1e-9, atol=1e-9)
         assert res.bound is not None and res.bound >= best - 1e-9
         forbade += res.info.get("forbidden_splits", 0)
-    assert forbade > 0
+    assert (forbade == 0) == splits
 
 
 @pytest.mark.parametrize("subsets", [True, False])
