@@ -5,6 +5,7 @@ Usage::
     .venv/bin/python benchmarks/bench_table2.py --measure 30000      # learner speeds first
     .venv/bin/python benchmarks/bench_table2.py --budget 250000      # train + evaluate
     .venv/bin/python benchmarks/bench_table2.py --table              # print Table 2 only
+    .venv/bin/python benchmarks/bench_table2.py --ship 0             # seed 0 -> rl/policies
     .venv/bin/python tools/rl_figures.py                              # Figures 4-6
 
 For each learner (MAPPO, IPPO, MATD3, MADDPG) and training seed, one policy is trained on the
@@ -313,6 +314,32 @@ def measure(args: argparse.Namespace) -> None:
     save_results(out, {"meta": {"command": " ".join(sys.argv)}, "jobs": rows})
 
 
+def ship(args: argparse.Namespace) -> None:
+    """Copy seed ``args.ship``'s MATD3 and MADDPG policies to ``rl/policies/mixed-<algo>.*``.
+
+    The sidecar keeps the training's own (command, seed, agent-steps, wall time, peak memory,
+    options, hyperparameters) and gains this benchmark's command and its 100-episode
+    evaluation rows on paper-s, paper-m and paper-l (the same as ``planner rl-eval``'s).
+    """
+    import shutil
+
+    data = load_results(args.results)
+    dest = ROOT / "rl/policies"
+    for algo in ("matd3", "maddpg"):
+        name = run_name(algo, args.ship)
+        run = args.runs / name
+        side = json.loads((run / "policy.json").read_text())
+        rows = [j["row"] for j in data["jobs"] if j["id"] in {f"eval/{name}/{s}" for s in SIZES}]
+        trained = next(j for j in data["jobs"] if j["id"] == f"train/{name}")
+        side.update({"evaluation": rows, "benchmark": data["meta"]["command"],
+                     "benchmark_run": name, "trained_utc": trained["finished_utc"],
+                     "code": trained["git"]})  # fmt: skip
+        shutil.copyfile(run / "policy.pt", dest / f"mixed-{algo}.pt")
+        (dest / f"mixed-{algo}.json").write_text(json.dumps(side, indent=2) + "\n")
+        shutil.copyfile(run / "curve.json", dest / f"mixed-{algo}.curve.json")
+        print(f"{run} -> {dest / f'mixed-{algo}.pt'} ({len(rows)} evaluation rows)")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("--budget", type=int, default=250_000, help="agent-steps per training")
@@ -327,6 +354,7 @@ def main() -> None:
     ap.add_argument("--runs", type=Path, default=RUNS)
     ap.add_argument("--measure", type=int, default=0, help="only time each learner this long")
     ap.add_argument("--table", action="store_true", help="only print the tables of --results")
+    ap.add_argument("--ship", type=int, help="copy this seed's MATD3/MADDPG to rl/policies")
     ap.add_argument("--child", help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.child:
@@ -335,6 +363,8 @@ def main() -> None:
         data = load_results(args.results)
         print(table2_markdown(data))
         print(train_markdown(data))
+    elif args.ship is not None:
+        ship(args)
     elif args.measure:
         measure(args)
     else:
