@@ -72,9 +72,11 @@ def warm_up(options: EnvOptions | None = None) -> None:
     opt = options or EnvOptions()
     layout = make_layout(PAPER_SCENARIOS["paper-s"], np.random.default_rng(0), opt)
     sim = DroneSim(layout, opt, record=True)
+    # Discrete and continuous actions run the same compiled step (both arrays are passed).
+    act = np.full((sim.n, 2), 0.5) if opt.continuous else np.ones(sim.n, dtype=int)
     for _ in range(3):
         local_obs(sim)
-        sim.step(np.ones(sim.n, dtype=int))
+        sim.step(act)
 
 
 def load_policy(path: str | None = None) -> SharedPolicy:

@@ -106,7 +106,7 @@ class EnvOptions:
     """
 
     dt_s: float = 6.0
-    actions: ActionSet = "8dir"
+    actions: ActionSet = "continuous"
     dynamics: Dynamics = "kinematic"
     action_mask: bool = True
     delivery_km: float = 0.06

@@ -10,7 +10,7 @@ from rl.agents.scripted import RandomController, ScriptedController
 from rl.evaluation.tables import evaluate_controller
 from rl.sim.config import ScenarioConfig, resolve_scenario
 from rl.sim.drone_sim import DONE, FLYING
-from tests.helpers import make_sim
+from tests.rl.sim.stops import make_sim
 
 
 def test_scripted_beats_random_on_paper_s() -> None:

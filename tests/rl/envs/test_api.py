@@ -7,15 +7,18 @@ import sys
 
 import gymnasium
 import numpy as np
+import pytest
 from gymnasium.utils.env_checker import check_env
 from pettingzoo.test import parallel_api_test
 
 import rl
 from rl.sim.observations import local_size
 
+D8 = rl.EnvOptions(actions="8dir")
 
-def test_parallel_api() -> None:
-    env = rl.parallel_env(scenario="paper-s", seed=3)
+
+def test_parallel_api_discrete() -> None:
+    env = rl.parallel_env(scenario="paper-s", seed=3, options=D8)
     parallel_api_test(env, num_cycles=150)
     obs, infos = env.reset(seed=1)
     assert set(obs) == set(env.possible_agents) and len(obs) == 4
@@ -23,21 +26,33 @@ def test_parallel_api() -> None:
     assert env.state().shape == env.state_space.shape
 
 
+def test_default_is_continuous() -> None:
+    env = rl.parallel_env(scenario="paper-s", seed=3)
+    assert env.options.actions == "continuous"
+    assert env.action_space("drone_0") == gymnasium.spaces.Box(-1, 1, (2,), dtype=np.float32)
+
+
 def test_gymnasium_registration_and_check_env() -> None:
     env = gymnasium.make("TruckDrone/DroneStop-v0", scenario="paper-m")
     check_env(env.unwrapped)
     obs, _info = env.reset(seed=0)
     assert obs.shape == (8, local_size(rl.EnvOptions()))
-    assert env.action_space.shape == (8,)
+    assert env.action_space.shape == (8, 2)
+    discrete = gymnasium.make("TruckDrone/DroneStop-v0", scenario="paper-m", options=D8)
+    check_env(discrete.unwrapped)
+    assert discrete.action_space.shape == (8,)
 
 
-def _trajectory(seed: int) -> list[np.ndarray]:
-    env = rl.parallel_env(scenario="paper-s", seed=seed)
+def _trajectory(seed: int, options: rl.EnvOptions) -> list[np.ndarray]:
+    env = rl.parallel_env(scenario="paper-s", seed=seed, options=options)
     obs, _ = env.reset(seed=seed)
     rng = np.random.default_rng(0)
     out = []
     for _ in range(60):
-        acts = {a: int(rng.integers(0, 9)) for a in env.agents}
+        if options.continuous:
+            acts = {a: rng.uniform(-1, 1, 2).astype(np.float32) for a in env.agents}
+        else:
+            acts = {a: int(rng.integers(0, 9)) for a in env.agents}
         obs, rew, *_ = env.step(acts)
         if not env.agents:
             break
@@ -45,8 +60,10 @@ def _trajectory(seed: int) -> list[np.ndarray]:
     return out
 
 
-def test_same_seed_same_trajectory() -> None:
-    a, b, c = _trajectory(7), _trajectory(7), _trajectory(8)
+@pytest.mark.parametrize("actions", ["8dir", "continuous"])
+def test_same_seed_same_trajectory(actions: str) -> None:
+    opt = rl.EnvOptions(actions=actions)  # type: ignore[arg-type]
+    a, b, c = _trajectory(7, opt), _trajectory(7, opt), _trajectory(8, opt)
     assert len(a) == len(b) and all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
     assert not all(np.array_equal(x, y) for x, y in zip(a, c, strict=False))
 

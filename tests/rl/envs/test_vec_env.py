@@ -12,14 +12,16 @@ from rl.sim.drone_sim import DONE
 from rl.sim.observations import global_size, local_size
 
 S = PAPER_SCENARIOS["paper-s"]
+#: These tests step with discrete action indices (the continuous VecEnv: test_continuous_api).
+D8 = EnvOptions(actions="8dir")
 
 
 def test_slots_truncation_and_episode_info_per_copy() -> None:
     short = dataclasses.replace(S, max_steps=5)
-    venv = DroneVecEnv([short, short], EnvOptions(), seed=0)
+    venv = DroneVecEnv([short, short], D8, seed=0)
     assert venv.num_envs == 8
     obs = venv.reset()
-    assert obs.shape == (8, local_size(EnvOptions()) + global_size(EnvOptions()))
+    assert obs.shape == (8, local_size(D8) + global_size(D8))
     for _ in range(4):
         obs, rew, dones, infos = venv.step(np.zeros(8, dtype=int))
         assert not dones.any() and rew.shape == (8,)
@@ -33,8 +35,8 @@ def test_slots_truncation_and_episode_info_per_copy() -> None:
 
 
 def test_seeding_reproduces_layouts() -> None:
-    a = DroneVecEnv([S, S], EnvOptions())
-    b = DroneVecEnv([S, S], EnvOptions())
+    a = DroneVecEnv([S, S], D8)
+    b = DroneVecEnv([S, S], D8)
     a.seed(42)
     b.seed(42)
     oa, ob = a.reset(), b.reset()
@@ -45,7 +47,7 @@ def test_seeding_reproduces_layouts() -> None:
 
 
 def test_finished_drones_are_zero_reward_noop_slots() -> None:
-    venv = DroneVecEnv([S], EnvOptions(), seed=1)
+    venv = DroneVecEnv([S], D8, seed=1)
     venv.reset()
     sim = venv.sims[0]
     sim.status[2] = DONE

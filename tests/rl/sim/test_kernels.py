@@ -168,33 +168,48 @@ def test_nearest_is_a_stable_argsort(values: list[float], k: int) -> None:
     assert_array_equal(out[:m], np.argsort(d, kind="stable")[:m])
 
 
+def _random_actions(opt: EnvOptions, rng: np.random.Generator, n: int) -> np.ndarray:
+    if opt.continuous:
+        return rng.uniform(-1.0, 1.0, (n, 2))
+    return rng.integers(0, opt.n_actions, n)
+
+
+@pytest.mark.parametrize("actions", ["8dir", "continuous"])
 @pytest.mark.parametrize("scenario", ["paper-s", "paper-l"])
-def test_cached_geodesics_equal_a_fresh_query(scenario: str) -> None:
-    """Rows kept for drones that did not move equal a recomputation from scratch."""
-    opt = EnvOptions()
+def test_cached_geodesics_equal_a_fresh_query(scenario: str, actions: str) -> None:
+    """Rows kept for drones that did not move equal a recomputation from scratch (bit for
+    bit for discrete actions; continuous ones measure lengths with sqrt, within 1e-15)."""
+    opt = EnvOptions(actions=actions)  # type: ignore[arg-type]
     rng = np.random.default_rng(5)
     sim = DroneSim(make_layout(PAPER_SCENARIOS[scenario], rng, opt), opt)
+    dirs = DIRECTIONS[1:9]
     for t in range(60):
-        sim.step(rng.integers(0, 9, sim.n))
+        sim.step(_random_actions(opt, rng, sim.n))
         if t == 30:  # moved by hand: the next refresh must notice
             sim.pos[0] += 0.05
             sim.refresh()
-        cand = sim.pos[:, None, :] + sim.dirs[None, 1:, :] * sim.step_km
+        cand = sim.pos[:, None, :] + dirs[None, :, :] * sim.step_km
         g, w, blocked = sim.geo.query(sim.pos, cand)
-        assert_array_equal(sim.G, g)
-        assert_array_equal(sim.W, w)
-        assert_array_equal(sim.move_ok[:, 1:], ~blocked)
+        if opt.continuous:
+            assert_allclose(sim.G, g, rtol=1e-15, atol=1e-15)
+            assert_allclose(sim.W, w, rtol=0, atol=1e-14)
+            assert sim.move_ok.shape == (sim.n, 0)
+        else:
+            assert_array_equal(sim.G, g)
+            assert_array_equal(sim.W, w)
+            assert_array_equal(sim.move_ok[:, 1:], ~blocked)
 
 
-def test_finished_drones_get_exactly_zero() -> None:
+@pytest.mark.parametrize("actions", ["8dir", "continuous"])
+def test_finished_drones_get_exactly_zero(actions: str) -> None:
     """The VecEnv relies on it for its no-op slots."""
-    opt = EnvOptions()
+    opt = EnvOptions(actions=actions)  # type: ignore[arg-type]
     rng = np.random.default_rng(7)
     sim = DroneSim(make_layout(PAPER_SCENARIOS["paper-m"], rng, opt), opt)
     seen = 0
     for _ in range(200):
         idle = (sim.status == DONE) | (sim.status == LOST)
-        r, terminated, truncated = sim.step(rng.integers(0, 9, sim.n))
+        r, terminated, truncated = sim.step(_random_actions(opt, rng, sim.n))
         assert np.all(r[idle] == 0.0)
         seen += int(idle.sum())
         if terminated or truncated:

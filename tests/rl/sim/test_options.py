@@ -18,11 +18,11 @@ def test_four_direction_action_set() -> None:
     env.reset(seed=0)
     assert env.action_space("drone_0").n == 5  # type: ignore[attr-defined]
     assert env.observation_space("drone_0").shape == (local_size(opt),)
-    assert local_size(opt) == local_size(EnvOptions()) - 4
+    assert local_size(opt) == local_size(EnvOptions(actions="8dir")) - 4
 
 
 def test_damped_dynamics_accelerate_gradually() -> None:
-    opt = EnvOptions(dynamics="damped")
+    opt = EnvOptions(actions="8dir", dynamics="damped")
     env = rl.DroneStopEnv("paper-s", seed=0, options=opt)
     env.reset(seed=0)
     sim = env.sim
@@ -39,7 +39,7 @@ def test_damped_dynamics_accelerate_gradually() -> None:
 
 
 def test_unmasked_policy_input_still_has_mask_bits() -> None:
-    env = rl.DroneStopEnv("paper-s", seed=0, options=EnvOptions(action_mask=False))
+    env = rl.DroneStopEnv("paper-s", seed=0, options=EnvOptions(actions="8dir", action_mask=False))
     obs, info = env.reset(seed=0)
     assert np.array_equal(obs[:, -9:], info["action_mask"])
 

@@ -15,12 +15,13 @@ from rl.sim.world import make_layout
 #: Every reward weight distinct, so a weight packed into a neighbour's slot shows.
 REWARD = RewardConfig(**{f.name: 0.5 + i for i, f in enumerate(dataclasses.fields(RewardConfig))})
 OPTIONS = EnvOptions(
-    dt_s=3.0, dynamics="damped", delivery_km=0.07, dock_km=0.08, k_customers=3, m_drones=2,
-    n_rays=4, ray_km=0.6, max_drones=9, max_customers=21, damping=0.3, reward=REWARD,
+    dt_s=3.0, actions="continuous", dynamics="damped", delivery_km=0.07, dock_km=0.08,
+    k_customers=3, m_drones=2, n_rays=4, ray_km=0.6, max_drones=9, max_customers=21,
+    damping=0.3, reward=REWARD,
 )  # fmt: skip
 
 
-@pytest.mark.parametrize("options", [EnvOptions(), OPTIONS])
+@pytest.mark.parametrize("options", [EnvOptions(), EnvOptions(actions="8dir"), OPTIONS])
 def test_every_slot_is_packed(options: EnvOptions) -> None:
     layout = make_layout(PAPER_SCENARIOS["paper-m"], np.random.default_rng(0), options)
     p = kp.pack(layout, options)
@@ -51,7 +52,7 @@ def test_each_slot_holds_its_option() -> None:
     want_ipar = {
         kp.DAMPED: 1, kp.BATTERY_STEPS: round(spec.max_flight_min / OPTIONS.dt_min),
         kp.LOAD_STEPS: round(spec.handling_min / OPTIONS.dt_min), kp.MAX_STEPS: layout.max_steps,
-        kp.K_CUST: 3, kp.M_DRONES: 2, kp.MAX_DRONES: 9, kp.MAX_CUST: 21, kp.CONTINUOUS: 0,
+        kp.K_CUST: 3, kp.M_DRONES: 2, kp.MAX_DRONES: 9, kp.MAX_CUST: 21, kp.CONTINUOUS: 1,
     }  # fmt: skip
     assert sorted(want_ipar) == list(range(kp.N_IPAR))
     for i, v in want_ipar.items():

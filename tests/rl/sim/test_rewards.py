@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from rl.sim.drone_sim import DONE, FLYING, LOADING, LOST, READY
-from tests.helpers import QUIET, make_sim
+from tests.helpers import QUIET
+from tests.rl.sim.stops import make_sim
 
 E, N, W, HOVER = 4, 1, 3, 0
 
