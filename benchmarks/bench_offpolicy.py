@@ -3,10 +3,12 @@
 Usage::
 
     .venv/bin/python benchmarks/bench_offpolicy.py [--timesteps 40960] [--scenario paper-s]
-        [--copies-factor 1] [--batch-size 256] [--updates-per-step 1] [--with-ppo]
+        [--copies-factor N] [--batch-size N] [--updates-per-step N] [--buffer-size N]
+        [--with-ppo]
 
 Each learner trains from scratch in its own subprocess (so ``ru_maxrss`` is that learner's
-peak memory), with one torch thread, no evaluation, no checkpoints and no progress bar.
+peak memory), with one torch thread, no evaluation, no checkpoints and no progress bar,
+and :class:`rl.offpolicy.config.OffPolicyConfig`'s defaults unless an option overrides one.
 ``learning_starts`` is one batch of copy-transitions, so nearly every step is a training
 step. ``--with-ppo`` adds the PPO path (MAPPO, central critic) on the same scenario and
 budget in the same run, for the paper's claim that MADDPG is slower and needs more memory.
@@ -20,6 +22,9 @@ import json
 import subprocess
 import sys
 import tempfile
+
+#: OffPolicyConfig fields the command line may override (the config's defaults otherwise).
+TUNABLE = ("copies_factor", "batch_size", "updates_per_step", "buffer_size")
 
 CHILD = r"""
 import json, resource, sys, time
@@ -39,11 +44,9 @@ else:
     from rl.offpolicy.config import OffPolicyConfig
     from rl.offpolicy.train import train_offpolicy
     cfg = OffPolicyConfig(algo=args["algo"], scenario=args["scenario"],
-                          timesteps=args["timesteps"], out=args["out"],
-                          copies_factor=args["copies_factor"], batch_size=args["batch_size"],
-                          updates_per_step=args["updates_per_step"],
-                          buffer_size=args["buffer_size"], learning_starts=0,
-                          checkpoint_every=0, final_eval_episodes=0, progress_bar=False)
+                          timesteps=args["timesteps"], out=args["out"], learning_starts=0,
+                          checkpoint_every=0, final_eval_episodes=0, progress_bar=False,
+                          **args["overrides"])
     steps = train_offpolicy(cfg).timesteps
 wall = time.perf_counter() - t0
 rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
@@ -54,10 +57,9 @@ print(json.dumps({"steps": steps, "wall": wall, "rss": rss}))
 def run(args: argparse.Namespace, algo: str) -> dict[str, float]:
     """Train ``algo`` once in a subprocess; agent-steps, wall seconds and peak RSS (MiB)."""
     with tempfile.TemporaryDirectory() as tmp:
+        given = {k: getattr(args, k) for k in TUNABLE if getattr(args, k) is not None}
         spec = {"algo": algo, "scenario": args.scenario, "timesteps": args.timesteps,
-                "out": tmp, "copies_factor": args.copies_factor, "batch_size": args.batch_size,
-                "updates_per_step": args.updates_per_step,
-                "buffer_size": args.buffer_size}  # fmt: skip
+                "out": tmp, "overrides": given}  # fmt: skip
         proc = subprocess.run([sys.executable, "-c", CHILD, json.dumps(spec)],
                               capture_output=True, text=True, check=True)  # fmt: skip
         out: dict[str, float] = json.loads(proc.stdout.strip().splitlines()[-1])
@@ -68,10 +70,8 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--timesteps", type=int, default=40960)
     ap.add_argument("--scenario", default="paper-s")
-    ap.add_argument("--copies-factor", type=int, default=1)
-    ap.add_argument("--batch-size", type=int, default=256)
-    ap.add_argument("--updates-per-step", type=int, default=1)
-    ap.add_argument("--buffer-size", type=int, default=50_000)
+    for name in TUNABLE:  # default: OffPolicyConfig's own
+        ap.add_argument("--" + name.replace("_", "-"), type=int, default=None)
     ap.add_argument("--with-ppo", action="store_true")
     args = ap.parse_args()
     algos = ["matd3", "maddpg", *(["mappo"] if args.with_ppo else [])]
