@@ -34,7 +34,7 @@ from planner.solvers.mip.candidates import (
     plan_score,
 )
 from planner.solvers.mip.cpsat import make_solver, solve_stoppable
-from planner.solvers.mip.cuts import SubsetCuts
+from planner.solvers.mip.cuts import add_cap
 from planner.solvers.mip.model import MipModel
 from planner.solvers.mip.splits import is_linear, search_splits
 from planner.solvers.mip.subsets import SubsetBound, slack, subset_bound
@@ -73,7 +73,7 @@ class MipParams:
     subsets
         Run the exact subset DP first (one or two trucks, at most 14 parking points):
         it proves the optimum when the best plan without balance is balanced, and
-        otherwise gives CP-SAT its bound and split no-goods (``docs/mip.md``).
+        otherwise gives CP-SAT its bound as a cap (``docs/mip.md``).
     splits
         When the DP's best plan is unbalanced, search the splits it left open exactly
         first (two trucks, no delivery near the horizon; :mod:`~.splits`).
@@ -291,7 +291,8 @@ class _Run:
         hint = self.hint_plan(cands)
         if self.opts.hint and hint is not None:
             model.hint(hint)
-        cuts = None if self.subsets is None else SubsetCuts(model, self.subsets)
+        if self.subsets is not None:
+            add_cap(model, self.subsets)
         if self.upper is not None and self.upper[1] == model.k * model.scale:
             # phase 1's bound, widened by the rounding error of both models
             width = math.ceil(2 * model.eps * model.k * model.scale) + 1
@@ -299,10 +300,6 @@ class _Run:
         for _round in range(5):
             if self.budget.left() <= MIN_SOLVE_S:
                 return True
-            if cuts is not None:
-                info["forbidden_splits"] = cuts.forbid_below(
-                    None if self.best is None else self.best[0]
-                )
             solver = make_solver(self.budget.left(), self.seed, self.opts.workers, self.opts.log)
             status = solve_stoppable(solver, model)
             info["cp_status"] = solver.status_name(status)

@@ -17,9 +17,10 @@ trucks, every split ``(S, complement)``: its best pair (the **partition bound**,
 the makespan term ``max(T_0, T_1)``) and its best pair that meets the time balance (a
 feasible plan). The largest partition bound is an upper bound on the optimum (the balance
 only removes plans); when a balanced pair reaches it, that plan is optimal. Otherwise the
-bound, the balanced incumbent and the partition bounds go to CP-SAT as cuts
-(:func:`planner.solvers.mip.solver.solve_mip`). Time and memory grow as ``2^P P``: in
-pure Python about 0.5 s at 10 and 4 s at 12 parking points (``docs/mip.md``).
+partition bounds drive the exact split search (:mod:`planner.solvers.mip.splits`) and the
+bound caps CP-SAT's objective (:mod:`planner.solvers.mip.cuts`). Time and memory grow as
+``2^P P``: in pure Python about 0.2 s at 10, 2 s at 12 and 8-13 s at 14 parking points
+(``docs/mip.md``).
 """
 
 from __future__ import annotations

@@ -120,8 +120,7 @@ def _split_brute_force(inst: Instance, keep: list[list[int]]) -> float:
 @pytest.mark.parametrize("splits", [True, False])
 def test_balance_binds(splits: bool) -> None:
     """The DP cannot prove these alone. The split search proves the brute-force optimum;
-    without it, CP-SAT with the DP's cap and no-goods does, having forbidden splits."""
-    forbade = 0
+    without it, CP-SAT under the DP's cap does, with the DP's bound among its bounds."""
     for seed in (0, 2, 4, 7):
         kw = {"balance": 0.05, "objective": Objective(1, 0.02, 0.1, 0), "customers": (1, 3)}
         inst = tiny_instance(seed, **kw)  # type: ignore[arg-type]
@@ -136,8 +135,8 @@ def test_balance_binds(splits: bool) -> None:
         assert res.status is Status.OPTIMAL
         assert_allclose(res.score, best, rtol=1e-9, atol=1e-9)
         assert res.bound is not None and res.bound >= best - 1e-9
-        forbade += res.info.get("forbidden_splits", 0)
-    assert (forbade == 0) == splits
+        assert ("splits" in res.info) == splits
+        assert res.info["subset_bound"] >= best
 
 
 @pytest.mark.parametrize("subsets", [True, False])
@@ -216,3 +215,27 @@ def test_ten_parking_points_proved() -> None:
     assert heuristic.score <= res.score + slack(res.score)
     assert cp_only.score <= res.score + slack(res.score)
     assert cp_only.status is not Status.OPTIMAL
+
+
+def test_clipped_binding_balance_is_proved() -> None:
+    """Found by the stress run: clipped rewards and a binding balance, so neither the DP
+    nor the split search proves it; CP-SAT under the DP's cap must (split no-goods had
+    left it at UNKNOWN after 20 s)."""
+    trucks = (
+        ((4.063704828407288, 5.9097698736618804), (3.692260640761808, 0.25439969537405216), 3),
+        ((2.6094440418436298, 3.524034789808203), (3.8284960131862844, 0.16021559892424997), 3),
+    )
+    inst = tiny_instance(
+        370,
+        customers=(1, 3),
+        trucks=trucks,
+        objective=Objective(0.88, 0.64, 0.51, 0),
+        horizon=15.0,
+        balance=0.2,
+        free_customers=True,
+    )
+    best, _ = brute_force(inst)
+    res = solve_mip(inst, time_limit=20, seed=0)
+    assert best is not None and not res.info["subsets"]["proved"]
+    assert res.status is Status.OPTIMAL
+    assert_allclose(res.score, best, rtol=1e-9, atol=1e-9)
