@@ -38,15 +38,18 @@ def test_rl_eval_json_and_markdown(tmp_path: Path) -> None:
     res = CliRunner().invoke(_app(), args)
     assert res.exit_code == 0, res.output
     rows = json.loads(res.output)
-    assert len(rows) == 4 and all(set(r) >= KEYS for r in rows)
+    assert all(set(r) >= KEYS for r in rows)
     methods = [r["method"] for r in rows]
-    assert methods[2:] == ["scripted", "random"]
+    # the shipped MAPPO and IPPO policies, MATD3/MADDPG when shipped, then the baselines
+    assert methods[-2:] == ["scripted", "random"]
     assert methods[0].startswith("mappo") and methods[1].startswith("ippo")
+    learned = [next(m for m in EVAL_METHODS if name.startswith(m)) for name in methods[:-2]]
+    assert learned == [m for m in EVAL_METHODS[:4] if m in learned]  # in EVAL_METHODS order
     by = {r["method"]: r for r in rows}
     assert by["scripted"]["delivered_pct"] > by["random"]["delivered_pct"]
     table = out.read_text()
     assert "| drones | customers | obstacles | episodes | steps per episode |" in table
-    assert table.count("\n") == 2 + 4
+    assert table.count("\n") == 2 + len(rows)
 
 
 def test_bad_input_raises_input_error() -> None:
