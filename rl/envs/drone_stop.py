@@ -128,6 +128,7 @@ class DroneStopParallelEnv(_SimHolder, ParallelEnv):  # type: ignore[misc]
         )
         self._act_space = drone_action_space(self.options)
         self._continuous = self.options.continuous
+        self._live = np.arange(self.n_drones)
         self.state_space = spaces.Box(
             -OBS_BOUND, OBS_BOUND, (global_size(self.options),), dtype=np.float32
         )
@@ -146,6 +147,7 @@ class DroneStopParallelEnv(_SimHolder, ParallelEnv):  # type: ignore[misc]
         """Draw a new layout (reseeding when ``seed`` is given); all drones start loading."""
         sim = self._new_sim(seed)
         self.agents = list(self.possible_agents)
+        self._live = np.arange(self.n_drones)  # drone index of each live agent, in order
         obs, mask = self._obs(sim)
         return obs, self._infos(mask)
 
@@ -155,7 +157,7 @@ class DroneStopParallelEnv(_SimHolder, ParallelEnv):  # type: ignore[misc]
         if len(self.agents) == self.n_drones:
             obs = local_obs(sim)
         else:  # finished drones have left: observe only the others
-            obs = local_obs(sim, rows=np.array([self._index[a] for a in self.agents]))
+            obs = local_obs(sim, rows=self._live)
         if self._continuous:
             return dict(zip(self.agents, obs, strict=True)), None
         # The observation ends with the action mask (1.0 / 0.0): no second computation.
@@ -172,6 +174,19 @@ class DroneStopParallelEnv(_SimHolder, ParallelEnv):  # type: ignore[misc]
         assert self.sim is not None, "call reset() first"
         return global_state(self.sim)
 
+    def _actions(self, actions: dict[str, Any]) -> np.ndarray:
+        """The simulation's action array: the given agents' actions at their drone's row,
+        hover (0 / the zero command) for the others."""
+        act: np.ndarray
+        if self._continuous:
+            act = np.zeros((self.n_drones, 2))
+        else:
+            act = np.zeros(self.n_drones, dtype=np.int64)
+        if actions:
+            idx = self._index
+            act[[idx[a] for a in actions]] = list(actions.values())
+        return act
+
     def step(
         self, actions: dict[str, Any]
     ) -> tuple[
@@ -184,25 +199,20 @@ class DroneStopParallelEnv(_SimHolder, ParallelEnv):  # type: ignore[misc]
         """Advance every drone one step (see :meth:`rl.sim.drone_sim.DroneSim.step`)."""
         assert self.sim is not None, "call reset() first"
         sim = self.sim
-        idx = self._index
-        act: np.ndarray
-        if self._continuous:
-            act = np.zeros((self.n_drones, 2))  # drones without a command hover
-            for agent, a in actions.items():
-                act[idx[agent]] = a
-        else:
-            act = np.zeros(self.n_drones, dtype=np.int64)
-            for agent, a in actions.items():
-                act[idx[agent]] = int(a)
-        r, terminated, truncated = sim.step(act)
-        ended = (sim.status >= DONE).tolist()  # DONE and LOST are the two last states
+        r, terminated, truncated = sim.step(self._actions(actions))
+        agents, live = self.agents, self._live
+        rewards = dict(zip(agents, r[live].tolist(), strict=True))
+        # DONE and LOST are the two last states
+        ended = [True] * len(agents) if terminated else (sim.status[live] >= DONE).tolist()
+        terms = dict(zip(agents, ended, strict=True))
+        truncs = dict.fromkeys(agents, truncated)
         obs, mask = self._obs(sim)
         infos = self._infos(mask)
-        rl = r.tolist()
-        rewards = {a: rl[idx[a]] for a in self.agents}
-        terms = {a: terminated or ended[idx[a]] for a in self.agents}
-        truncs = dict.fromkeys(self.agents, truncated)
-        self.agents = [a for a in self.agents if not (terms[a] or truncated)]
+        if truncated:
+            self.agents, self._live = [], live[:0]
+        elif any(ended):
+            keep = [k for k, e in enumerate(ended) if not e]
+            self.agents, self._live = [agents[k] for k in keep], live[keep]
         return obs, rewards, terms, truncs, infos
 
 

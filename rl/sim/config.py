@@ -80,10 +80,10 @@ class EnvOptions:
     dt_s
         Seconds per step.
     actions
-        ``"8dir"`` (9 actions: hover + 8 compass directions, the default), ``"4dir"``
-        (the paper's forward/backward/left/right + hover) or ``"continuous"`` (a velocity
-        command ``a`` in ``Box(-1, 1, (2,))`` per drone: ``speed * a``, its norm clipped
-        to the speed; the zero command hovers, a non-finite one is treated as hover).
+        ``"continuous"`` (the default: a velocity command ``a`` in ``Box(-1, 1, (2,))`` per
+        drone, ``speed * a`` with its norm clipped to the speed; the zero command hovers, a
+        non-finite one is treated as hover), ``"8dir"`` (9 actions: hover + 8 compass
+        directions) or ``"4dir"`` (the paper's forward/backward/left/right + hover).
     dynamics
         ``"kinematic"`` (the drone flies the commanded velocity this step, the default) or
         ``"damped"`` (MPE-style: ``v <- (1 - damping) v + damping * speed * command``, then
