@@ -52,6 +52,18 @@ SIZES = ("paper-s", "paper-m", "paper-l")
 HIGH_FACTOR = 10.0
 #: Sizes the high-penalty run (and its adjusted twin) is evaluated on for Figure 4.
 FIG4_SIZES = ("paper-s", "paper-m")
+#: The learners' hyperparameters, pinned to the defaults the seed-0 runs of 2026-12-15 17:00 UTC
+#: trained with, so that every seed trains alike while the defaults may still move.
+PPO_PINNED = {"n_steps": 128, "batch_size": 1024, "n_epochs": 5, "learning_rate": 5e-4,
+              "ent_coef": 0.0, "gamma": 0.99, "gae_lambda": 0.95, "clip_range": 0.2,
+              "vf_coef": 0.5, "max_grad_norm": 1.0, "imitation_steps": 0,
+              "critic_warmup": 0}  # fmt: skip
+OFF_PINNED = {"copies_factor": 4, "buffer_size": 50_000, "batch_size": 128,
+              "updates_per_step": 1, "learning_starts": 5_000, "actor_lr": 3e-4,
+              "critic_lr": 1e-3, "gamma": 0.99, "tau": 0.005, "hidden": 64,
+              "critic_hidden": 128, "noise_init": 0.3, "noise_end": 0.05,
+              "noise_decay_steps": 150_000, "policy_noise": 0.2, "noise_clip": 0.5,
+              "policy_delay": 2, "max_grad_norm": 1.0, "reward_scale": 1.0}  # fmt: skip
 RESULTS = ROOT / "benchmarks/results/table2.json"
 RUNS = ROOT / "runs/table2"
 
@@ -80,6 +92,12 @@ def run_name(method: str, seed: int, variant: str = "") -> str:
 
 
 # -- training (in a child process) ------------------------------------------------------------
+def _known(cls: Any, values: dict[str, Any]) -> dict[str, Any]:
+    """The pinned ``values`` that ``cls`` (a config dataclass) still has fields for."""
+    names = {f.name for f in dataclasses.fields(cls)}
+    return {k: v for k, v in values.items() if k in names}
+
+
 def train_child(spec: dict[str, Any]) -> dict[str, Any]:
     """Train one policy as ``spec`` says; returns its wall time, steps and peak memory."""
     import torch
@@ -94,12 +112,15 @@ def train_child(spec: dict[str, Any]) -> dict[str, Any]:
     if method in PPO_CRITIC:
         from rl.training.train import TrainConfig, train
 
-        res: Any = train(TrainConfig(critic=PPO_CRITIC[method], tensorboard=False, **common))
+        hyper = _known(TrainConfig, PPO_PINNED)
+        res: Any = train(TrainConfig(critic=PPO_CRITIC[method], tensorboard=False, **common,
+                                     **hyper))  # fmt: skip
     else:
         from rl.offpolicy.config import OffPolicyConfig
         from rl.offpolicy.train import train_offpolicy
 
-        res = train_offpolicy(OffPolicyConfig(algo=method, **common))
+        res = train_offpolicy(OffPolicyConfig(algo=method, **common,
+                                              **_known(OffPolicyConfig, OFF_PINNED)))  # fmt: skip
     side = json.loads((Path(out) / "policy.json").read_text())
     return {
         "timesteps": int(res.timesteps),
