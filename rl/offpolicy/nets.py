@@ -13,7 +13,9 @@ the next observation and mask, the per-drone ``reward``, ``done`` and ``terminat
   and finished drones zeroed). Hand-written: TorchRL's ``MultiAgentMLP(centralised=True,
   share_params=True)`` gives every agent the same output (a team Q), while the rewards here
   are per drone and the critic must say whose value it is; the joint part's first layer is
-  computed once per copy rather than once per drone.
+  computed once per copy rather than once per drone, and the per-drone layers run on the
+  active slots only (``TD3Loss(deactivate_vmap=True)``: the twin critics are evaluated one
+  after the other, as ``torch.vmap`` cannot batch data-dependent shapes).
 * :func:`make_loss`: ``TD3Loss`` (MATD3: twin critics, min of the two targets, target
   policy smoothing) or ``DDPGLoss`` (MADDPG), both with target actor and critic, TD(0)
   targets, and TorchRL's loss mask so padded and finished slots carry no loss.
@@ -78,11 +80,18 @@ class JointCritic(nn.Module):
                         activation_class=nn.ReLU)  # fmt: skip
 
     def forward(self, obs: torch.Tensor, action: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
-        """``(..., slots, 1)`` values of ``obs`` ``(..., slots, obs_dim)`` and ``action``."""
+        """``(..., slots, 1)`` values of ``obs`` ``(..., slots, obs_dim)`` and ``action``.
+
+        Only the active slots go through the per-drone layers (a mixed run pads copies of
+        4 drones to 15 slots); the others get the value 0, which the loss mask drops.
+        """
         x = torch.cat([self.norm(obs), action], dim=-1)
         x = torch.where(mask, x, torch.zeros_like(x))
-        joint = self.joint(x.flatten(-2)).unsqueeze(-2)
-        return self.head(torch.relu(self.own(x) + joint))
+        joint = self.joint(x.flatten(-2)).unsqueeze(-2).expand(*x.shape[:-1], -1)
+        active = mask.squeeze(-1)
+        q = x.new_zeros(*x.shape[:-1], 1)
+        q[active] = self.head(torch.relu(self.own(x[active]) + joint[active]))
+        return q
 
 
 @dataclass
@@ -114,7 +123,7 @@ def make_learner(
     if cfg.algo == "matd3":
         loss = TD3Loss(actor, critic, bounds=(-1.0, 1.0), num_qvalue_nets=2,
                        policy_noise=cfg.policy_noise, noise_clip=cfg.noise_clip,
-                       loss_function="l2")  # fmt: skip
+                       loss_function="l2", deactivate_vmap=True)  # fmt: skip
         loss.set_keys(action=ACTION, state_action_value=Q_VALUE, reward=REWARD, done=DONE,
                       terminated=TERMINATED)  # fmt: skip
         critic_params = list(loss.qvalue_network_params.values(True, True))
