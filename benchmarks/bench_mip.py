@@ -9,7 +9,7 @@ Part 1 generates ``paper-s`` instances with ``parking_points`` replaced (two tru
 drones each, 2-4 customers per stop) and solves each with ``time_limit=limit``; it prints
 the median time to proven optimality per size (a run that does not prove counts as the
 limit), which part proved it (``DP``: the subset DP alone; ``CP-SAT``: CP-SAT, with the
-DP's cuts unless ``--cp-sat-only`` switches the DP off; ``split``: the DP's exact split
+DP's cap unless ``--cp-sat-only`` switches the DP off; ``split``: the DP's exact split
 search, when the balance binds) and stops growing once no seed of a size was proved.
 ``--tolerance`` replaces the instances' balance tolerance (0.3) to make the balance bind.
 Part 2 (``--scores``) runs greedy, mip at 10 s and mip at 60 s on ``instances/paper-{s,m,l}.json``.
