@@ -176,15 +176,18 @@ class DroneStopParallelEnv(_SimHolder, ParallelEnv):  # type: ignore[misc]
 
     def _actions(self, actions: dict[str, Any]) -> np.ndarray:
         """The simulation's action array: the given agents' actions at their drone's row,
-        hover (0 / the zero command) for the others."""
+        hover (0 / the zero command) for the others. A plain loop: for a few agents it is
+        several times faster than building the rows in one numpy assignment."""
+        idx = self._index
         act: np.ndarray
         if self._continuous:
             act = np.zeros((self.n_drones, 2))
+            for agent, a in actions.items():
+                act[idx[agent]] = a
         else:
             act = np.zeros(self.n_drones, dtype=np.int64)
-        if actions:
-            idx = self._index
-            act[[idx[a] for a in actions]] = list(actions.values())
+            for agent, a in actions.items():
+                act[idx[agent]] = int(a)
         return act
 
     def step(
