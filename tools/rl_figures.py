@@ -217,16 +217,21 @@ def _figure4_bars(ax: Any, data: dict[str, Any]) -> None:
     evals = [j for j in data["jobs"] if j["kind"] == "eval" and j.get("variant") in
              ("high", "adjusted")]  # fmt: skip
     sizes = sorted({j["size"] for j in evals}, key=SIZES.index)
+    ticks = [f"{s}\ndelivered %, collisions/ep.:" for s in sizes]
     for k, (variant, color) in enumerate((("adjusted", "C0"), ("high", "C3"))):
         means, stds = [], []
-        for s in sizes:
-            m, sd, _ = mean_std([j["row"]["average_reward"] for j in evals
-                                 if j["variant"] == variant and j["size"] == s])  # fmt: skip
+        for i, s in enumerate(sizes):
+            rows = [j["row"] for j in evals if j["variant"] == variant and j["size"] == s]
+            m, sd, _ = mean_std([r["average_reward"] for r in rows])
             means.append(m)
             stds.append(0.0 if not math.isfinite(sd) else sd)
+            dl = mean_std([r["delivered_pct"] for r in rows])[0]
+            co = mean_std([r["collisions_per_episode"] for r in rows])[0]
+            ticks[i] += f"\n{variant} {dl:.1f}, {co:.2f}"
         x = np.arange(len(sizes)) + (k - 0.5) * 0.38
         ax.bar(x, means, width=0.38, yerr=stds, color=color, label=variant)
-    ax.set_xticks(np.arange(len(sizes)), sizes)
+    ax.axhline(0.0, color="black", lw=0.8)
+    ax.set_xticks(np.arange(len(sizes)), ticks, fontsize=8)
     ax.set(title="Final policies, default reward, 100 episodes", ylabel="average reward")
 
 
