@@ -38,7 +38,7 @@ from planner.solvers.mip.candidates import Candidates, Plan
 #: Largest number of parking points the DP is run for (2^P P states).
 MAX_DP_POINTS = 14
 #: Masks processed between two looks at the budget.
-_CHECK_EVERY = 256
+_CHECK_EVERY = 32
 
 
 def slack(score: float) -> float:
