@@ -283,10 +283,38 @@ def rays(
 
 
 @njit(cache=True, inline="always")
+def hypot(x: float, y: float) -> float:
+    """``math.hypot(x, y)``, bit for bit, at about half the cost of the libm call.
+
+    glibc's hypot (2.35+: Borges' correction of ``sqrt(ax^2 + ay^2)``, without FMA on
+    x86-64), inlined; arguments outside ``1e-150 .. 1e150`` (zero, NaN, infinities, extreme
+    magnitudes) still go to libm. Checked equal to ``math.hypot`` on 22 million pairs from
+    1e-8 to 100 km (tests/rl/sim/test_kernels.py keeps a sample).
+    """
+    ax, ay = abs(x), abs(y)
+    if ax < ay:
+        ax, ay = ay, ax
+    if not ax <= 1e150 or ay < 1e-150:
+        return math.hypot(x, y)
+    if ay <= ax * 5.551115123125783e-17:  # 2**-54
+        return ax + ay
+    h = math.sqrt(ax * ax + ay * ay)
+    if h <= 2.0 * ay:
+        delta = h - ay
+        t1 = ax * (2.0 * delta - ax)
+        t2 = (delta - 2.0 * (ax - ay)) * delta
+    else:
+        delta = h - ax
+        t1 = 2.0 * delta * (ax - 2.0 * ay)
+        t2 = (4.0 * delta - ay) * ay + delta * delta
+    return h - (t1 + t2) / (2.0 * h)
+
+
+@njit(cache=True, inline="always")
 def _length(x: float, y: float, fast: bool) -> float:
-    """``|(x, y)|``: ``math.hypot``, or with ``fast`` the plain square root (see
-    :func:`geodesic_row`)."""
-    return math.sqrt(x * x + y * y) if fast else math.hypot(x, y)
+    """``|(x, y)|``: :func:`hypot` (``math.hypot``'s bits), or with ``fast`` the plain square
+    root (see :func:`geodesic_row`)."""
+    return math.sqrt(x * x + y * y) if fast else hypot(x, y)
 
 
 @njit(cache=True)

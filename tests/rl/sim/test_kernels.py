@@ -7,6 +7,8 @@ all-pairs Dijkstra against scipy, the nearest-k selection against a stable numpy
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 import shapely
@@ -215,3 +217,28 @@ def test_finished_drones_get_exactly_zero(actions: str) -> None:
         if terminated or truncated:
             break
     assert seen > 0
+
+
+def test_inlined_hypot_equals_math_hypot_bit_for_bit() -> None:
+    """The geodesic kernels' inlined hypot must give libm's bits (the discrete action sets'
+    recorded episodes depend on them), on ordinary and on edge-case arguments."""
+    from numba import njit
+
+    from rl.sim.kernels.geometry import hypot
+
+    @njit(cache=False)
+    def mismatches(x: np.ndarray, y: np.ndarray) -> int:
+        bad = 0
+        for i in range(x.shape[0]):
+            a, b = hypot(x[i], y[i]), math.hypot(x[i], y[i])
+            if not (a == b or (math.isnan(a) and math.isnan(b))):
+                bad += 1
+        return bad
+
+    rng = np.random.default_rng(0)
+    scale = 10.0 ** rng.uniform(-8, 2, (2, 400_000))
+    x, y = rng.normal(0.0, 1.0, (2, 400_000)) * scale
+    edge = np.array([0.0, -0.0, 1e-300, 1e300, np.inf, -np.inf, np.nan, 3.0, 1e-20, 2.0**-54])
+    ex, ey = (a.ravel() for a in np.meshgrid(edge, edge))
+    assert mismatches(x, y) == 0
+    assert mismatches(np.concatenate([ex, x[:1000]]), np.concatenate([ey, x[:1000]])) == 0
