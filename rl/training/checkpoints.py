@@ -51,8 +51,8 @@ class Resumed:
     commands: list[str]
 
 
-def resume(out: Path, venv: VecEnv) -> Resumed:
-    """Load the run in ``out`` from its checkpoint, around a fresh ``venv``.
+def resume(out: Path, venv: VecEnv, device: str = "cpu") -> Resumed:
+    """Load the run in ``out`` from its checkpoint, around a fresh ``venv``, on ``device``.
 
     Raises
     ------
@@ -64,7 +64,7 @@ def resume(out: Path, venv: VecEnv) -> Resumed:
         raise InputError("no checkpoint to resume from", field="resume", id=str(ck))
     env = VecNormalize.load(str(ck / "vecnormalize.pkl"), venv)
     model = PPO.load(
-        ck / "model.zip", env=env, device="cpu", custom_objects={"policy_class": MappoPolicy}
+        ck / "model.zip", env=env, device=device, custom_objects={"policy_class": MappoPolicy}
     )
     state = json.loads((ck / "state.json").read_text())
     side = out / SIDECAR_FILE

@@ -1,7 +1,10 @@
 """Parameter-shared PPO with a MAPPO-style centralised critic: the training loop.
 
 Every drone of every env copy is one slot of :class:`rl.envs.vec_env.DroneVecEnv`; one shared
-:class:`rl.agents.policy.MappoPolicy` flies them all. Rewards are normalised with SB3's
+:class:`rl.agents.policy.MappoPolicy` flies them all: a diagonal Gaussian over the velocity
+command with continuous actions (the default, ``EnvOptions(actions="continuous")``), a
+masked categorical with the compass action sets. ``device`` is handed to SB3's PPO (which
+falls back to the CPU when ``"cuda"`` sees no GPU). Rewards are normalised with SB3's
 ``VecNormalize(norm_reward=True)`` as in the paper (observations are already scaled and are
 left as they are, so a trained policy needs no statistics to act). ``timesteps`` counts
 agent-steps (slot steps), the unit SB3 reports.
@@ -19,7 +22,7 @@ from __future__ import annotations
 import json
 import sys
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
@@ -39,6 +42,7 @@ from rl.sim.observations import local_size
 from rl.training.checkpoints import SIDECAR_FILE, resume, save_checkpoint
 from rl.training.curves import History, curve_point, new_history, plot_curve, save_history
 from rl.training.display import TrainDisplay
+from rl.training.imitation import freeze_actor, warm_start
 
 __all__ = [
     "MIXED_VARIANT",
@@ -67,16 +71,27 @@ class TrainConfig:
     out: str = "runs/ppo"
     critic: str = "central"
     resume: bool = False
+    #: torch device of SB3's PPO (``"cpu"``, ``"cuda"``, ``"auto"``).
+    device: str = "cpu"
     n_steps: int = 128
     batch_size: int = 1024
-    n_epochs: int = 10
+    #: 5 passes over each rollout (MAPPO's setting for hard tasks; half of SB3's 10, which
+    #: spent 60 % of training time in the update).
+    n_epochs: int = 5
     learning_rate: float = 5e-4
-    ent_coef: float = 0.01
+    #: Entropy bonus; None is 0.01 for discrete actions and 0 for the Gaussian head, whose
+    #: log-std is learned (a bonus would hold the exploration noise up).
+    ent_coef: float | None = None
     gamma: float = 0.99
     gae_lambda: float = 0.95
     clip_range: float = 0.2
     vf_coef: float = 0.5
     max_grad_norm: float = 1.0
+    #: Drone-steps of scripted demonstrations the actor imitates before PPO starts (0: none;
+    #: continuous actions only; see :mod:`rl.training.imitation`).
+    imitation_steps: int = 0
+    #: Agent-steps at the start of PPO during which only the critic is trained.
+    critic_warmup: int = 0
     eval_every: int = 100_000
     eval_episodes: int = 20
     final_eval_episodes: int = 100
@@ -84,15 +99,37 @@ class TrainConfig:
     progress_bar: bool = True
     tensorboard: bool = True
     verbose: int = 0
-    options: EnvOptions = field(default_factory=EnvOptions)
+    #: Continuous velocity commands by default (the shipped policies fly straight).
+    options: EnvOptions = field(default_factory=lambda: EnvOptions(actions="continuous"))
 
     def command(self) -> str:
-        """The ``planner train`` command line equivalent to this config."""
-        return (
+        """The ``planner train`` command line equivalent to this config: every learning
+        setting that differs from its default is spelled as ``--name-with-dashes VALUE``."""
+        base = (
             f"planner train --scenario {self.scenario} --timesteps {self.timesteps} "
             f"--seed {self.seed} --out {self.out} --critic {self.critic}"
-            + (" --resume" if self.resume else "")
         )
+        default = TrainConfig()
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if f.name in _SPELLED or value == getattr(default, f.name):
+                continue
+            base += f" --{f.name.replace('_', '-')} {value}"
+        return base + (" --resume" if self.resume else "")
+
+    @property
+    def entropy(self) -> float:
+        """The entropy coefficient in use (see ``ent_coef``)."""
+        if self.ent_coef is not None:
+            return self.ent_coef
+        return 0.0 if self.options.continuous else 0.01
+
+
+#: Fields :meth:`TrainConfig.command` spells in its fixed part, or not at all (run-time
+#: display and logging, and the options, which go to the sidecar).
+_SPELLED = frozenset(("scenario", "timesteps", "seed", "out", "critic", "resume", "progress_bar",
+                      "tensorboard", "verbose", "options", "eval_every", "eval_episodes",
+                      "final_eval_episodes", "checkpoint_every"))  # fmt: skip
 
 
 @dataclass
@@ -158,6 +195,9 @@ class _Monitor(BaseCallback):
         return True
 
     def _on_rollout_end(self) -> None:
+        if self.cfg.critic_warmup and self.num_timesteps >= self.cfg.critic_warmup:
+            assert isinstance(self.model.policy, MappoPolicy)
+            freeze_actor(self.model.policy, False)  # the update after this rollout trains both
         buf = self.model.ep_info_buffer
         if buf:
             self.history["curve"].append(curve_point(self.num_timesteps, buf))
@@ -168,6 +208,12 @@ class _Monitor(BaseCallback):
             self.display.update(self.num_timesteps)
 
     def _on_training_start(self) -> None:
+        # a resumed run's next evaluation and checkpoint follow from its step count
+        n = self.num_timesteps
+        if self.cfg.eval_every > 0:
+            self._next_eval = (n // self.cfg.eval_every + 1) * self.cfg.eval_every
+        if self.cfg.checkpoint_every > 0:
+            self._next_ckpt = (n // self.cfg.checkpoint_every + 1) * self.cfg.checkpoint_every
         if self.cfg.progress_bar and sys.stderr.isatty():
             self.display = TrainDisplay(self.cfg.timesteps, self.num_timesteps)
 
@@ -197,6 +243,9 @@ def _check(cfg: TrainConfig) -> None:
         raise InputError("must be 'central' or 'local'", field="critic", id=cfg.critic)
     if cfg.timesteps <= 0:
         raise InputError("must be > 0", field="timesteps", id=str(cfg.timesteps))
+    if cfg.imitation_steps and not cfg.options.continuous:
+        raise InputError("needs continuous actions", field="imitation_steps",
+                         id=str(cfg.imitation_steps))  # fmt: skip
 
 
 def _new_model(cfg: TrainConfig, env: VecNormalize, out: Path) -> PPO:
@@ -208,7 +257,7 @@ def _new_model(cfg: TrainConfig, env: VecNormalize, out: Path) -> PPO:
         batch_size=cfg.batch_size,
         n_epochs=cfg.n_epochs,
         learning_rate=cfg.learning_rate,
-        ent_coef=cfg.ent_coef,
+        ent_coef=cfg.entropy,
         gamma=cfg.gamma,
         gae_lambda=cfg.gae_lambda,
         clip_range=cfg.clip_range,
@@ -223,9 +272,19 @@ def _new_model(cfg: TrainConfig, env: VecNormalize, out: Path) -> PPO:
         },
         tensorboard_log=str(out / "tb") if cfg.tensorboard else None,
         seed=cfg.seed,
-        device="cpu",
+        device=cfg.device,
         verbose=cfg.verbose,
     )
+
+
+def _warm_start(model: PPO, cfg: TrainConfig, copies: list[Scenario], history: History) -> None:
+    """Imitation before PPO and the critic-only start (both off by default)."""
+    assert isinstance(model.policy, MappoPolicy)
+    if cfg.imitation_steps:
+        loss = warm_start(model.policy, copies, cfg.options, cfg.imitation_steps, cfg.seed)
+        history["imitation"] = [{"steps": cfg.imitation_steps, "mse": loss}]
+    if cfg.critic_warmup:
+        freeze_actor(model.policy, True)
 
 
 def _learn(model: PPO, cfg: TrainConfig, out: Path, history: History) -> tuple[float, bool]:
@@ -269,7 +328,8 @@ def _sidecar(
         "options": _options_dict(cfg.options),
         "hyperparameters": {
             k: v for k, v in asdict(cfg).items() if k not in ("options", "out", "resume")
-        },
+        }
+        | {"ent_coef": cfg.entropy},
         "evaluation": final,
     }
 
@@ -286,17 +346,21 @@ def train(config: TrainConfig) -> TrainResult:
     _check(cfg)
     copies = scenario_copies(cfg.scenario)
     th.set_num_threads(1)
+    # torch.distributions checks every distribution's arguments by default: a tenth of a
+    # rollout step here, for parameters the networks produce (finite by construction).
+    th.distributions.Distribution.set_default_validate_args(False)
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
     venv = DroneVecEnv(copies, cfg.options, seed=cfg.seed)
     if cfg.resume:
-        run = resume(out, venv)
+        run = resume(out, venv, cfg.device)
         env, model, history = run.env, run.model, run.history
         prior_wall, commands = run.prior_wall_s, run.commands
     else:
         env = VecNormalize(venv, norm_obs=False, norm_reward=True, gamma=cfg.gamma)
         model = _new_model(cfg, env, out)
         history, prior_wall, commands = new_history(), 0.0, []
+        _warm_start(model, cfg, copies, history)
     session_s, interrupted = _learn(model, cfg, out, history)
     wall = prior_wall + session_s
     save_checkpoint(model, out, wall)

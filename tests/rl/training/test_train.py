@@ -35,9 +35,11 @@ def _cfg(out: Path, timesteps: int, **kw: object) -> TrainConfig:
     return TrainConfig(**base)  # type: ignore[arg-type]
 
 
-def test_train_save_load_resume(tmp_path: Path) -> None:
+@pytest.mark.parametrize("actions", ["continuous", "8dir"])
+def test_train_save_load_resume(tmp_path: Path, actions: str) -> None:
     out = tmp_path / "run"
-    res = train(_cfg(out, 2048))
+    opt = EnvOptions(actions=actions)  # type: ignore[arg-type]
+    res = train(_cfg(out, 2048, options=opt))
     assert res.timesteps == 2048 and not res.interrupted
     assert (out / "policy.zip").exists() and (out / "vecnormalize.pkl").exists()
     assert (out / "checkpoint" / "model.zip").exists()
@@ -47,11 +49,13 @@ def test_train_save_load_resume(tmp_path: Path) -> None:
     assert meta["seed"] == 0 and meta["timesteps"] == 2048 and meta["wall_s"] > 0
     assert meta["evaluation"][0]["episodes"] == 2
     assert len(res.evaluations) == 1  # one periodic evaluation at 2048 steps
+    assert meta["options"]["actions"] == actions
     pol = load_policy(out / "policy.zip")
-    obs = np.zeros((6, local_size(EnvOptions())), dtype=np.float32)
-    obs[:, -9:] = 1.0
-    assert pol.act(obs).shape == (6,)
-    res2 = train(_cfg(out, 6144, resume=True))  # two more rollouts: episodes complete
+    assert pol.options == opt and pol.policy.continuous == (actions == "continuous")
+    obs = np.zeros((6, local_size(opt)), dtype=np.float32)
+    obs[:, local_size(opt) - opt.n_actions :] = 1.0
+    assert pol.act(obs).shape == ((6, 2) if opt.continuous else (6,))
+    res2 = train(_cfg(out, 6144, resume=True, options=opt))  # two more rollouts
     assert res2.timesteps == 6144
     curve = json.loads((out / "curve.json").read_text())["curve"]
     assert curve and curve[-1]["timesteps"] == 6144
@@ -60,6 +64,8 @@ def test_train_save_load_resume(tmp_path: Path) -> None:
 
 
 def test_ctrl_c_saves_checkpoint(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    real_learn = rl.training.train.PPO.learn
+
     def interrupted(self: object, *args: object, **kwargs: object) -> None:
         raise KeyboardInterrupt
 
@@ -68,7 +74,48 @@ def test_ctrl_c_saves_checkpoint(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
     res = train(_cfg(out, 2048, final_eval_episodes=0))
     assert res.interrupted
     assert (out / "checkpoint" / "model.zip").exists()
-    assert json.loads((out / "policy.json").read_text())["interrupted"] is True
+    meta = json.loads((out / "policy.json").read_text())
+    assert meta["interrupted"] is True and meta["options"]["actions"] == "continuous"
+    monkeypatch.setattr(rl.training.train.PPO, "learn", real_learn)
+    again = train(_cfg(out, 1024, resume=True, final_eval_episodes=0))  # resumes the Box run
+    assert again.timesteps == 2048 and not again.interrupted  # one rollout of 32 x 64
+
+
+def _first_update(out: Path, seed: int) -> list[np.ndarray]:
+    """The policy's parameters after one rollout and one update of a continuous run."""
+    cfg = _cfg(out, 512, seed=seed, n_steps=16, batch_size=256, eval_every=0,
+               checkpoint_every=0, final_eval_episodes=0, tensorboard=False)  # fmt: skip
+    res = train(cfg)
+    assert res.timesteps == 512  # 8 paper-s copies x 4 drones x 16 steps: one update
+    pol = load_policy(res.policy_path)
+    return [p.detach().numpy().copy() for p in pol.policy.parameters()]
+
+
+def test_continuous_training_is_seeded(tmp_path: Path) -> None:
+    """A few hundred continuous agent-steps on paper-s: the same seed gives the same
+    parameters after the first update, another seed others; the policy flies Box commands."""
+    a = _first_update(tmp_path / "a", 3)
+    b = _first_update(tmp_path / "b", 3)
+    c = _first_update(tmp_path / "c", 4)
+    assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
+    assert not all(np.array_equal(x, y) for x, y in zip(a, c, strict=True))
+    meta = json.loads((tmp_path / "a" / "policy.json").read_text())
+    assert meta["hyperparameters"]["ent_coef"] == 0.0 and meta["options"]["actions"] == "continuous"
+    pol = load_policy(tmp_path / "a" / "policy.zip")
+    obs = np.random.default_rng(0).normal(size=(9, pol.local_dim)).astype(np.float32)
+    act = pol.act(obs, deterministic=False)
+    assert act.shape == (9, 2) and (np.abs(act) <= 1.0).all()
+
+
+def test_device_reaches_ppo(tmp_path: Path) -> None:
+    """``device`` goes to SB3 (which trains on the CPU when "cuda" sees no GPU), and into
+    the sidecar's command."""
+    cfg = _cfg(tmp_path / "cuda", 512, device="cuda", n_steps=16, batch_size=256,
+               eval_every=0, checkpoint_every=0, final_eval_episodes=0)  # fmt: skip
+    assert "--device cuda" in cfg.command() and "--device" not in _cfg(tmp_path, 1).command()
+    assert train(cfg).timesteps == 512
+    with pytest.raises(RuntimeError):  # SB3 hands the name to torch, which rejects it
+        train(_cfg(tmp_path / "bad", 10, device="not-a-device"))
 
 
 def test_bad_config_raises_input_error(tmp_path: Path) -> None:
