@@ -1,8 +1,6 @@
-"""One shipped policy flies other drone and customer counts than it was trained on."""
+"""The shipped policies fly other drone and customer counts than they were trained on."""
 
 from __future__ import annotations
-
-import json
 
 from rl.agents.files import POLICY_DIR
 from rl.agents.policy import load_policy
@@ -13,25 +11,21 @@ from rl.sim.config import ScenarioConfig
 BIG = ScenarioConfig("n20", 20, 30, 5, 300, customer_sigma_km=1.2)
 
 
-def test_paper_s_policy_flies_more_drones_and_customers() -> None:
-    path = POLICY_DIR / "paper-s.zip"
-    meta = json.loads(path.with_suffix(".json").read_text())
-    assert meta["scenario"] == "paper-s"  # trained with 4 drones and 6 customers only
-    pol = load_policy(path)
-    ctl = PolicyController(pol)
-    m = evaluate_controller(ctl, "paper-m", episodes=2, options=pol.options)
-    assert m.drones == 8 and m.customers == 12
-    assert m.delivered_pct >= 75.0
-    row = evaluate_controller(ctl, BIG, episodes=1, options=pol.options)
-    assert row.drones == 20 and row.delivered_pct >= 80.0
-
-
-def test_mixed_policy_flies_twenty_drones() -> None:
+def test_mixed_policy_flies_twenty_drones_straight() -> None:
     pol = load_policy(POLICY_DIR / "mixed.zip")
     assert pol.meta["scenario"] == "mixed"  # trained with 4, 6, 8 and 15 drones
+    assert pol.options.continuous and pol.policy.continuous
     row = evaluate_controller(PolicyController(pol), BIG, episodes=1, options=pol.options)
-    assert row.delivered_pct >= 90.0
+    assert row.drones == 20 and row.delivered_pct >= 90.0
     assert row.battery_losses <= 1.0
+
+
+def test_discrete_policy_still_loads_and_flies() -> None:
+    """The 8-direction policy the continuous one replaced is kept for the reproduction."""
+    pol = load_policy(POLICY_DIR / "mixed-8dir.zip")
+    assert pol.options.actions == "8dir" and not pol.policy.continuous
+    row = evaluate_controller(PolicyController(pol), "paper-m", episodes=2, options=pol.options)
+    assert row.drones == 8 and row.delivered_pct >= 90.0
 
 
 def test_default_policy_is_shipped_with_sidecar() -> None:
@@ -39,4 +33,6 @@ def test_default_policy_is_shipped_with_sidecar() -> None:
     for key in ("command", "seed", "timesteps", "wall_s", "evaluation"):
         assert key in pol.meta
     assert pol.meta["command"].startswith("planner train ")
-    assert pol.meta["evaluation"] and pol.meta["evaluation"][0]["episodes"] == 100
+    assert pol.options.continuous
+    assert {row["scenario"] for row in pol.meta["evaluation"]} == {"paper-s", "paper-m"}
+    assert all(row["episodes"] == 100 for row in pol.meta["evaluation"])

@@ -92,11 +92,11 @@ def test_continuous_actor_export_matches_torch(tmp_path) -> None:  # type: ignor
 
 
 def test_export_round_trip(tmp_path) -> None:  # type: ignore[no-untyped-def]
-    policy = load_policy(POLICY_DIR / "paper-s.zip")
+    policy = load_policy(POLICY_DIR / "mixed.zip")
     target = tmp_path / "copy.zip"
-    (tmp_path / "copy.json").write_text((POLICY_DIR / "paper-s.json").read_text())
+    (tmp_path / "copy.json").write_text((POLICY_DIR / "mixed.json").read_text())
     export_actor(policy, target)
-    again, shipped = load_actor(target), load_actor(POLICY_DIR / "paper-s.zip")
+    again, shipped = load_actor(target), load_actor(POLICY_DIR / "mixed.zip")
     assert again is not None and shipped is not None
     obs = np.random.default_rng(0).random((32, again.local_dim)).astype(np.float32)
     assert np.array_equal(again.logits(obs), shipped.logits(obs))

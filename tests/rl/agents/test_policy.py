@@ -12,9 +12,12 @@ from rl.envs.vec_env import DroneVecEnv
 from rl.sim.config import PAPER_SCENARIOS, EnvOptions
 from rl.sim.observations import local_size
 
+#: The discrete 8-direction set (the default is continuous).
+DISCRETE = EnvOptions(actions="8dir")
+
 
 def _model(critic: str) -> PPO:
-    opt = EnvOptions()
+    opt = DISCRETE
     venv = DroneVecEnv([PAPER_SCENARIOS["paper-s"]], opt, seed=0)
     kwargs = {"local_dim": local_size(opt), "n_actions": 9, "critic": critic}
     return PPO(MappoPolicy, venv, n_steps=16, batch_size=16, policy_kwargs=kwargs, seed=0)
@@ -54,7 +57,7 @@ def test_mask_removes_blocked_actions() -> None:
     with th.no_grad():
         probs = pol.get_distribution(obs).distribution.probs  # type: ignore[union-attr]
     assert th.allclose(probs[:, 0], th.ones(len(obs)))
-    shared = SharedPolicy(pol, EnvOptions())
+    shared = SharedPolicy(pol, DISCRETE)
     assert (shared.act(obs[:, :ld].numpy()) == 0).all()
     assert (shared.act(obs.numpy(), deterministic=False) == 0).all()
 
@@ -62,7 +65,7 @@ def test_mask_removes_blocked_actions() -> None:
 def test_shared_policy_any_batch_size() -> None:
     model = _model("central")
     assert isinstance(model.policy, MappoPolicy)
-    shared = SharedPolicy(model.policy, EnvOptions())
+    shared = SharedPolicy(model.policy, DISCRETE)
     for n in (1, 4, 37):
         obs = np.zeros((n, model.policy.local_dim), dtype=np.float32)
         obs[:, -9:] = 1.0
@@ -88,7 +91,7 @@ def test_gaussian_head_on_box_actions(critic: str) -> None:
     assert isinstance(pol, MappoPolicy) and pol.continuous
     obs = th.as_tensor(model.env.reset())
     ld = pol.local_dim
-    assert ld == local_size(CONT) == local_size(EnvOptions()) - 9  # no mask block
+    assert ld == local_size(CONT) == local_size(DISCRETE) - 9  # no mask block
     other = obs.clone()
     other[:, ld:] = th.randn_like(other[:, ld:]) * 3
     with th.no_grad():

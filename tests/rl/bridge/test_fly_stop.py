@@ -87,7 +87,7 @@ class _Always:
 
     def __init__(self, action: int) -> None:
         self.action = action
-        self.options = rl.EnvOptions()
+        self.options = rl.EnvOptions(actions="8dir")
 
     def act(self, obs_batch: object, deterministic: bool = True) -> object:
         import numpy as np

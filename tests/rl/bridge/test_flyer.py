@@ -17,6 +17,7 @@ from planner.model.errors import InputError
 from planner.model.solution import Sortie
 from planner.solvers.greedy import solve_greedy
 from planner.solvers.hybrid.protocol import StopFlyer
+from rl.agents.files import POLICY_DIR
 from rl.bridge import fly_stop as fly_stop_module
 from rl.bridge.flyer import PolicyFlyer, load_flyer
 
@@ -27,7 +28,7 @@ class _Hover:
     """A policy object that never moves."""
 
     def __init__(self) -> None:
-        self.options = rl.EnvOptions()
+        self.options = rl.EnvOptions(actions="8dir")
 
     def act(self, obs_batch: np.ndarray, deterministic: bool = True) -> np.ndarray:
         return np.zeros(len(obs_batch), dtype=np.int64)
@@ -38,9 +39,17 @@ def _is_a_stop_flyer(flyer: PolicyFlyer) -> StopFlyer:
     return flyer
 
 
+SHIPPED = sorted(POLICY_DIR.glob("*.zip"))
+
+
 @pytest.fixture(scope="module")
 def shipped() -> PolicyFlyer:
     return load_flyer()
+
+
+def test_the_default_flyer_flies_the_continuous_mixed_policy(shipped: PolicyFlyer) -> None:
+    assert shipped.policy.options.continuous
+    assert shipped.policy.meta["scenario"] == "mixed"  # type: ignore[attr-defined]
 
 
 def test_rl_fly_stop_is_the_bridge_function_with_its_real_signature() -> None:
@@ -75,12 +84,14 @@ def test_load_flyer_wraps_a_policy_object_and_rejects_junk(tmp_path: Path) -> No
         load_flyer(tmp_path / "nothing.zip")
 
 
-def test_shipped_policy_flies_a_paper_s_stop_by_the_rules(shipped: PolicyFlyer) -> None:
-    """Every sortie of a real paper-s stop flown by the shipped policy passes the
-    evaluator's own path rule (start/end at the stop, through the customer, no obstacle,
-    no faster than the drone)."""
+@pytest.mark.parametrize("path", SHIPPED, ids=[p.stem for p in SHIPPED])
+def test_shipped_policy_flies_a_paper_s_stop_by_the_rules(path: Path) -> None:
+    """Every sortie of a real paper-s stop flown by each shipped policy (its numpy actor,
+    as the hybrid flies it) passes the evaluator's own path rule (start/end at the stop,
+    through the customer, no obstacle, no faster than the drone)."""
     inst = load_instance(ROOT / "instances" / "paper-s.json")
     plan = solve_greedy(inst, time_limit=5.0, seed=0).solution
+    shipped = load_flyer(path)
     shipped.warm_up()
     stops = {(s.truck, s.parking_point) for s in plan.sorties}
     truck_id, pid = max(
