@@ -46,11 +46,15 @@ from planner.solvers.result import SolveResult, make_result
 
 #: OR methods tried in order; the first that is importable and runs is used.
 OR_METHODS = ("mcts", "heuristic", "greedy")
-#: Bounds on the OR stage's share of the time limit, and the expected seconds of flying
-#: one sortie (measured with the shipped policy and the compiled environment on 2 CPU
-#: cores: 0.001-0.0032 s, 2026-12-12; a 1.25-4x margin).
+#: Bounds on the OR stage's share of the time limit, the expected seconds of flying one
+#: sortie and the seconds kept for scoring the flown plan (and repairing its balance).
+#: Measured with the continuous mixed policy's numpy actor on 2 CPU cores shared with other
+#: jobs (load 6), 2026-12-15: 0.0015 s per sortie on paper-l, 0.0049 s on paper-m; with
+#: 0.004 s and no scoring reserve paper-m at ``--time-limit 10 --plot`` lost 5-15 sorties
+#: to the time limit.
 OR_SHARE_MIN, OR_SHARE_MAX = 0.25, 0.8
-RL_SECONDS_PER_SORTIE = 0.004
+RL_SECONDS_PER_SORTIE = 0.006
+RL_SCORING_S = 0.3
 
 
 @dataclass(frozen=True)
@@ -220,7 +224,7 @@ def _or_budget(
     if hp.or_share is not None:
         return max(time_limit * hp.or_share, 1e-3)
     flights = len(instance.customers) * (2 if hp.rl_assign else 1)
-    expected = RL_SECONDS_PER_SORTIE * flights if flying else 0.0
+    expected = RL_SECONDS_PER_SORTIE * flights + RL_SCORING_S if flying else 0.0
     left = time_limit - spent - expected
     return max(min(left, OR_SHARE_MAX * time_limit), OR_SHARE_MIN * time_limit, 1e-3)
 

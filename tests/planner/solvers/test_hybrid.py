@@ -344,22 +344,26 @@ class HoverPolicy:
         self.options = options  # the environment settings fly_stop simulates with
 
     def act(self, obs: Any, deterministic: bool = True, **_: Any) -> np.ndarray:
-        return np.zeros(len(np.atleast_2d(obs)), dtype=np.int64)
+        n = len(np.atleast_2d(obs))
+        if self.options.continuous:  # the zero velocity command
+            return np.zeros((n, 2), dtype=np.float32)
+        return np.zeros(n, dtype=np.int64)
 
 
 def test_hovering_policy_falls_back_on_every_sortie() -> None:
     """A raw policy object as ``policy``: rl.bridge wraps it in a flyer."""
     from rl.sim.config import EnvOptions
 
-    hover = HoverPolicy(EnvOptions())
     inst = _instance("paper-s")
-    result = solve_hybrid(
-        inst, time_limit=1.0, seed=0, params=FAST | {"policy": hover, "rl_retries": 0}
-    )
-    assert result.info["fallbacks"] == len(inst.customers)
-    assert result.info["rl_sorties"] == 0
-    assert result.evaluation.feasible
-    assert all(s.extra.get("fallback") for s in result.solution.sorties)
+    for actions in ("continuous", "8dir"):
+        hover = HoverPolicy(EnvOptions(actions=actions))  # type: ignore[arg-type]
+        result = solve_hybrid(
+            inst, time_limit=1.0, seed=0, params=FAST | {"policy": hover, "rl_retries": 0}
+        )
+        assert result.info["fallbacks"] == len(inst.customers)
+        assert result.info["rl_sorties"] == 0
+        assert result.evaluation.feasible
+        assert all(s.extra.get("fallback") for s in result.solution.sorties)
 
 
 @pytest.fixture(scope="module")
