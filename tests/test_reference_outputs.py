@@ -56,9 +56,11 @@ EPISODES = {
     for scenario in ("paper-s", "paper-m", "paper-l")
     for name, options in (
         ("default", {}),
+        ("8dir", {"actions": "8dir"}),
         ("4dir", {"actions": "4dir"}),
-        ("damped", {"dynamics": "damped"}),
-        ("nomask", {"action_mask": False}),
+        ("damped", {"actions": "8dir", "dynamics": "damped"}),
+        ("nomask", {"actions": "8dir", "action_mask": False}),
+        ("continuous-damped", {"actions": "continuous", "dynamics": "damped"}),
     )
 }
 
@@ -90,7 +92,11 @@ def _episode_digest(case: str) -> str:
         env.reset(seed=episode)
         rng = np.random.default_rng(episode)
         while env.agents:
-            actions = {a: int(rng.integers(env.action_space(a).n)) for a in env.agents}
+            actions: dict[str, Any]
+            if env.options.continuous:  # commands in the box, clipped by the sim to speed
+                actions = {a: rng.uniform(-1.0, 1.0, 2).astype(np.float32) for a in env.agents}
+            else:
+                actions = {a: int(rng.integers(env.action_space(a).n)) for a in env.agents}
             obs, rewards, terms, truncs, _ = env.step(actions)
             for a in sorted(obs):
                 digest.update(np.ascontiguousarray(obs[a]).tobytes())
