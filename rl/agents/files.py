@@ -50,9 +50,13 @@ def read_sidecar(policy_zip: str | Path) -> dict[str, Any]:
 
 
 def sidecar_options(meta: dict[str, Any]) -> EnvOptions:
-    """The EnvOptions a policy was trained with (defaults when its sidecar has none)."""
+    """The EnvOptions a policy was trained with.
+
+    A sidecar without options, or without ``actions``, predates continuous actions: its
+    policy flies the 8 compass directions that were the default then."""
     if "options" not in meta:
-        return EnvOptions()
+        return EnvOptions(actions="8dir")
     data = dict(meta["options"])
+    data.setdefault("actions", "8dir")
     reward = RewardConfig(**data.pop("reward", {}))
     return EnvOptions(**data, reward=reward)
