@@ -62,7 +62,7 @@ class OffPolicyConfig:
     copies_factor: int = 4
     buffer_size: int = 50_000
     batch_size: int = 128
-    updates_per_step: int = 1
+    updates_per_step: int = 4
     learning_starts: int = 5_000
     actor_lr: float = 3e-4
     critic_lr: float = 1e-3
