@@ -205,7 +205,10 @@ def register(app: typer.Typer) -> None:
         ] = "paper-s",
         timesteps: Annotated[int, typer.Option(help="agent-steps to train")] = 200_000,
         seed: Annotated[int, typer.Option()] = 0,
-        out: Annotated[str | None, typer.Option(help="run directory [runs/ALGO]")] = None,
+        out: Annotated[
+            str | None,
+            typer.Option(help="run directory (default runs/ppo; runs/matd3, runs/maddpg)"),
+        ] = None,
         algo: Annotated[str, typer.Option(help="mappo | ippo | matd3 | maddpg")] = "mappo",
         critic: Annotated[
             str | None, typer.Option(help="older spelling: central (mappo) | local (ippo)")
