@@ -17,7 +17,7 @@ from rl.sim.config import EnvOptions, RewardConfig
 
 POLICY_DIR = Path(__file__).resolve().parents[1] / "policies"
 #: The default shipped policy: the first of these that exists.
-DEFAULT_POLICIES = ("mixed", "paper-s")
+DEFAULT_POLICIES = ("mixed", "mixed-8dir")
 
 
 def policy_path(path: str | Path | None = None) -> Path:

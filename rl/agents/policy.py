@@ -242,8 +242,8 @@ class SharedPolicy:
 def load_policy(path: str | Path | None = None) -> SharedPolicy:
     """Load a policy saved by :func:`rl.training.train.train` (``.zip`` with a ``.json`` sidecar).
 
-    With ``path=None`` the default shipped policy (``rl/policies/mixed.zip``, else
-    ``paper-s.zip``) is loaded.
+    With ``path=None`` the default shipped policy (``rl/policies/mixed.zip``, continuous
+    MAPPO; else the 8-direction ``mixed-8dir.zip``) is loaded.
 
     Raises
     ------
