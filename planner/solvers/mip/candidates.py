@@ -7,8 +7,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from planner.evaluation.objective import is_balanced, weighted_score
+from planner.model.solution import Solution
 from planner.planning.plan_data import PlanData
-from planner.planning.scheduling import Queues, StopSchedule, candidate_schedules, make_schedule
+from planner.planning.scheduling import (
+    Queues,
+    StopSchedule,
+    candidate_schedules,
+    make_schedule,
+    schedule_times,
+)
 from planner.solvers.budget import Budget
 
 
@@ -137,3 +144,38 @@ def plan_score(data: PlanData, cands: Candidates, plan: Plan) -> tuple[float, bo
     tol = inst.balance_tolerance
     ok = is_balanced(max(times), min(times), tol)
     return weighted_score(w, reward, delivery, max(times), flight), ok
+
+
+def plan_in(
+    data: PlanData,
+    cands: Candidates,
+    routes: tuple[tuple[int, ...], ...],
+    queues: dict[tuple[int, int], Queues],
+) -> Plan:
+    """A plan given by routes and queues, in ``cands``' indices (schedules matched by timing).
+
+    A stop whose schedule is not among ``cands`` is left out of the choice (a partial hint).
+    """
+    choice = {}
+    for (v, p), q in queues.items():
+        dur, off = schedule_times(data.stops[p].flight_min, data.instance.drone.handling_min, q)
+        for i, c in enumerate(cands.of(v, p)):
+            if abs(c.duration - dur) < 1e-12 and np.allclose(c.offsets, off, rtol=0, atol=1e-12):
+                choice[(v, p)] = i
+    return Plan(routes, choice)
+
+
+def greedy_plan(data: PlanData, cands: Candidates, solution: Solution) -> Plan | None:
+    """The greedy's plan as routes and candidate indices (its LPT schedules are candidates)."""
+    inst = data.instance
+    routes: list[list[int]] = [[] for _ in inst.trucks]
+    for r in solution.routes:
+        routes[inst.truck_index[r.truck]] = [inst.parking_index[p] for p in r.stops]
+    choice: dict[tuple[int, int], int] = {}
+    for v, route in enumerate(routes):
+        for p in route:
+            idx = cands.default_index.get((int(data.drones[v]), p))
+            if idx is None:
+                return None
+            choice[(v, p)] = idx
+    return Plan(tuple(tuple(r) for r in routes), choice)

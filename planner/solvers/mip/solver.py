@@ -17,12 +17,11 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-import numpy as np
 from ortools.sat.python import cp_model
 
 from planner.model.instance import Instance
 from planner.planning.plan_data import PlanData, build_solution, plan_data
-from planner.planning.scheduling import Queues, schedule_times
+from planner.planning.scheduling import Queues
 from planner.solvers.budget import Budget
 from planner.solvers.greedy import GreedyParams, solve_greedy
 from planner.solvers.mip.bound import relaxation_bound
@@ -31,6 +30,8 @@ from planner.solvers.mip.candidates import (
     CandidatesUnfinished,
     Plan,
     build_candidates,
+    greedy_plan,
+    plan_in,
     plan_score,
 )
 from planner.solvers.mip.cpsat import make_solver, solve_stoppable
@@ -265,7 +266,7 @@ class _Run:
             report_progress(incumbent=score)
 
     def offer_greedy(self, cands: Candidates, greedy: SolveResult) -> None:
-        plan = _greedy_plan(self.data, cands, greedy)
+        plan = greedy_plan(self.data, cands, greedy.solution)
         if plan is not None and greedy.evaluation.feasible:
             self.offer(cands, plan)
 
@@ -273,18 +274,7 @@ class _Run:
         """The best plan so far in ``cands``' indices (schedules matched by timing)."""
         if self.best is None:
             return None
-        _, routes, queues = self.best
-        choice = {}
-        for (v, p), q in queues.items():
-            dur, off = schedule_times(
-                self.data.stops[p].flight_min, self.data.instance.drone.handling_min, q
-            )
-            for i, c in enumerate(cands.of(v, p)):
-                if abs(c.duration - dur) < 1e-12 and np.allclose(
-                    c.offsets, off, rtol=0, atol=1e-12
-                ):
-                    choice[(v, p)] = i
-        return Plan(routes, choice)
+        return plan_in(self.data, cands, self.best[1], self.best[2])
 
     def phase(self, model: MipModel, cands: Candidates, exact: bool, info: dict[str, Any]) -> bool:
         """Solve one model; True when the result is final (proven, infeasible or out of time)."""
@@ -336,22 +326,6 @@ class _Run:
 def _key(routes: tuple[tuple[int, ...], ...]) -> tuple[Any, ...]:
     """Deterministic tie-break between plans of equal score (smaller routes first)."""
     return tuple(tuple(-p for p in r) for r in routes)
-
-
-def _greedy_plan(data: PlanData, cands: Candidates, greedy: SolveResult) -> Plan | None:
-    """The greedy plan as routes and candidate indices (its LPT schedules are candidates)."""
-    inst = data.instance
-    routes: list[list[int]] = [[] for _ in inst.trucks]
-    for r in greedy.solution.routes:
-        routes[inst.truck_index[r.truck]] = [inst.parking_index[p] for p in r.stops]
-    choice: dict[tuple[int, int], int] = {}
-    for v, route in enumerate(routes):
-        for p in route:
-            idx = cands.default_index.get((int(data.drones[v]), p))
-            if idx is None:
-                return None
-            choice[(v, p)] = idx
-    return Plan(tuple(tuple(r) for r in routes), choice)
 
 
 def score_upper_bound(instance: Instance, time_limit: float = 10.0, seed: int = 0) -> float:
