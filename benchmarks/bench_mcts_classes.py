@@ -220,6 +220,38 @@ def _row(by: dict[tuple[str, str, float, int], dict[str, Any]], name: str, limit
     )
 
 
+def ortools_table(rows: list[dict[str, Any]]) -> str:
+    """Markdown: OR-Tools' mean against the mean of the better of ours, per class and limit,
+    over the seeds OR-Tools ran."""
+    by = {key(r): r for r in rows}
+    lines = [
+        "| instance | limit | seeds | ortools | best of ours | ortools - best of ours | "
+        "ortools / best of ours | ortools gap % |",
+        "| --- " * 8 + "|",
+    ]
+    for limit in sorted({float(r["time_limit"]) for r in rows}):
+        for name in CLASSES:
+            seeds = [
+                s
+                for (c, m, t, s) in sorted(by)
+                if (c, m, t) == (name, "ortools", limit)
+                and (name, "heuristic", limit, s) in by
+                and (name, "mcts", limit, s) in by
+            ]
+            if not seeds:
+                continue
+            o = statistics.fmean(by[(name, "ortools", limit, s)]["score"] for s in seeds)
+            ours = statistics.fmean(
+                max(by[(name, meth, limit, s)]["score"] for meth in ("heuristic", "mcts"))
+                for s in seeds
+            )
+            lines.append(
+                f"| {name} | {limit:g} s | {len(seeds)} | {o:.2f} | {ours:.2f} | {o - ours:+.2f} | "
+                f"{o / ours:.4f} | {100 * (o - ours) / abs(ours):+.2f} |"
+            )
+    return "\n".join(lines)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rows", type=Path, default=ROWS, help="JSON lines file of the runs.")
@@ -240,6 +272,8 @@ def main() -> None:
         last = max(r["finished"] for r in rows)
         print(f"\n{len(rows)} runs, {first} - {last}, {rows[-1]['machine']}\n")
     print(table(rows))
+    print()
+    print(ortools_table(rows))
 
 
 if __name__ == "__main__":
