@@ -131,7 +131,7 @@ class DroneSim:
         self.load_steps = self.params.load_steps
         #: The discrete action directions (only the hover row for continuous commands).
         self.dirs = np.ascontiguousarray(DIRECTIONS[: max(options.n_actions, 1)])
-        self.shortest_min = 2.0 * self.geo.tt[-1, :c] / spec.speed_kmh * 60.0
+        self.shortest_min = 2.0 * self.geo.from_last[:c] / spec.speed_kmh * 60.0
         self.t = 0
         self.pos = np.repeat(truck[None], n, axis=0)
         self.vel = np.zeros((n, 2))

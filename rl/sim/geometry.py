@@ -185,14 +185,35 @@ class Geodesics:
         blocked = obstacles.segments_enter(nodes[:, None, :], nodes[None, :, :])
         graph = np.where(blocked, np.inf, dist)
         np.fill_diagonal(graph, 0.0)
-        if nv:
-            full = kernels_graph.shortest_paths(graph)
-            self.vt = full[:nv, nv:]  # vertex -> target
-            self.tt = full[nv:, nv:]
+        self._graph = graph
+        if nv and nt:
+            # Dijkstra from the vertices and the last target (all rows), and from every
+            # other target only until the last one is settled (``to_last``): the rows the
+            # simulation reads, each bit for bit that of the all-pairs search.
+            sources = np.concatenate([np.arange(nv), np.arange(nv, nv + nt - 1), [nv + nt - 1]])
+            stop = np.full(len(sources), -1, dtype=np.int64)
+            stop[nv : nv + nt - 1] = nv + nt - 1
+            rows = kernels_graph.shortest_paths_from(graph, sources.astype(np.int64), stop)
+            self.vt = rows[:nv, nv:]  # vertex -> target
+            #: Geodesic km from the last target (the truck, in the simulation) to each target.
+            self.from_last = rows[-1, nv:]
+            #: Geodesic km from each target to the last one.
+            self.to_last = np.append(rows[nv : nv + nt - 1, nv + nt - 1], 0.0)
         else:
             self.vt = np.zeros((0, nt))
-            self.tt = graph[nv:, nv:]
+            tt = graph[nv:, nv:]
+            self.from_last = tt[-1] if nt else np.zeros(0)
+            self.to_last = tt[:, -1] if nt else np.zeros(0)
         self.tv = np.ascontiguousarray(self.vt.T)  # target-major copy for the kernels
+
+    @functools.cached_property
+    def tt(self) -> np.ndarray:
+        """``(t, t)`` geodesic km between every pair of targets (all-pairs Dijkstra, on first
+        use: the simulation needs only :attr:`from_last` and :attr:`to_last`)."""
+        nv = len(self.vertices)
+        if not nv:
+            return self._graph[nv:, nv:]
+        return kernels_graph.shortest_paths(self._graph)[nv:, nv:]
 
     def query(
         self, points: np.ndarray, extra: np.ndarray | None = None

@@ -94,7 +94,7 @@ def _prepared(sim: DroneSim) -> tuple[Any, ...]:
         opt = sim.opt
         state = (sim.pos, sim.vel, sim.battery, sim.carrying, sim.status, sim.load_left,
                  sim.served, sim.G, sim.W, sim.move_ok)  # fmt: skip
-        back = np.ascontiguousarray(sim.geo.tt[: sim.c, sim.c])
+        back = np.ascontiguousarray(sim.geo.to_last[: sim.c])
         world = (sim.geo.targets[: sim.c], sim._rewards, sim._allowed, back)
         ray_dirs = np.ascontiguousarray(DIRECTIONS[1 : 1 + opt.n_rays], dtype=float)
         obs = sim.obstacles

@@ -124,7 +124,9 @@ def refresh(
     """Geodesics from the drones (``g``, ``w``) and which moves stay clear (``move_ok``).
 
     They depend on the position only, so a drone still where it was at its last refresh
-    (``gpos``: parked, loading, lost, hovering) keeps its rows; the others are recomputed.
+    (``gpos``: parked, loading, lost, hovering) keeps its rows; the others are recomputed,
+    but a drone at exactly the point of the drone recomputed just before copies its rows
+    (the same function of the same point: all drones at the truck when a stop begins).
     With continuous actions ``move_ok`` has no column (and ``dirs`` only the hover row):
     only the geodesics are computed, with ``fast`` lengths
     (:func:`rl.sim.kernels.geometry.geodesic_row`).
@@ -134,14 +136,21 @@ def refresh(
     blocked_v, blocked_t = np.empty(nv, dtype=np.bool_), np.empty(targets.shape[0], dtype=np.bool_)
     nc = max(na - 1, 0)
     cand, blocked = np.empty((nc, 2)), np.empty(nc, dtype=np.bool_)
+    last = -1  # the last drone recomputed here: one at the same point copies its rows
     for i in range(pos.shape[0]):
         px, py = pos[i, 0], pos[i, 1]
         if px == gpos[i, 0] and py == gpos[i, 1]:
             continue
+        gpos[i, 0], gpos[i, 1] = px, py
+        if last >= 0 and px == pos[last, 0] and py == pos[last, 1]:
+            g[i] = g[last]
+            w[i] = w[last]
+            move_ok[i] = move_ok[last]
+            continue
+        last = i
         geodesic_row(
             px, py, targets, gverts, tv, geom, g[i], w[i], vis, d_v, blocked_v, blocked_t, fast
         )
-        gpos[i, 0], gpos[i, 1] = px, py
         if na == 0:
             continue
         for j in range(1, na):

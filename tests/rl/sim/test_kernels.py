@@ -146,6 +146,55 @@ def test_shortest_paths_equal_scipy(n: int, seed: int, sparsity: float) -> None:
     assert_array_equal(kernels_graph.shortest_paths(graph), want)
 
 
+@settings(max_examples=50, deadline=None)
+@given(st.integers(2, 30), st.integers(0, 2**32 - 1), st.floats(0.0, 0.9))
+def test_shortest_paths_from_stop_early_with_the_same_bits(
+    n: int, seed: int, sparsity: float
+) -> None:
+    """Rows of chosen sources, ended once a chosen node is settled: that node's entry (and
+    every full row) is the all-pairs search's, bit for bit; the others are upper bounds."""
+    rng = np.random.default_rng(seed)
+    graph = rng.uniform(0.0, 2.0, (n, n))
+    graph[rng.random((n, n)) < sparsity] = np.inf
+    np.fill_diagonal(graph, 0.0)
+    full = kernels_graph.shortest_paths(graph)
+    sources = rng.integers(0, n, 2 * n).astype(np.int64)
+    stop = np.where(rng.random(2 * n) < 0.5, rng.integers(0, n, 2 * n), -1).astype(np.int64)
+    rows = kernels_graph.shortest_paths_from(graph, sources, stop)
+    for q, (s, e) in enumerate(zip(sources, stop, strict=True)):
+        if e < 0:
+            assert_array_equal(rows[q], full[s])
+        else:
+            assert rows[q, e] == full[s, e] or (np.isinf(full[s, e]) and np.isinf(rows[q, e]))
+            assert np.all(rows[q] >= full[s])
+
+
+def test_geodesics_to_and_from_the_last_target_are_the_all_pairs_rows() -> None:
+    """What the simulation reads (truck row and column) equals the full matrix's bits."""
+    for n in (4, 15):
+        rng = np.random.default_rng(n)
+        cfg = PAPER_SCENARIOS["paper-l"] if n == 15 else PAPER_SCENARIOS["paper-s"]
+        for _ in range(5):
+            lay = make_layout(cfg, rng, EnvOptions())
+            geo = Geodesics(Obstacles(lay.obstacles), np.vstack([lay.customers, lay.truck[None]]))
+            full = kernels_graph.shortest_paths(geo._graph)[
+                len(geo.vertices) :, len(geo.vertices) :
+            ]
+            assert_array_equal(geo.from_last, full[-1])
+            assert_array_equal(geo.to_last, full[:, -1])
+            assert_array_equal(geo.tt, full)
+
+
+def test_drones_at_one_point_share_their_geodesic_rows() -> None:
+    """At the start every drone is at the truck: the copied rows equal a fresh query's."""
+    opt = EnvOptions(actions="8dir")
+    sim = DroneSim(make_layout(PAPER_SCENARIOS["paper-m"], np.random.default_rng(3), opt), opt)
+    g, w, _ = sim.geo.query(sim.pos)
+    assert_array_equal(sim.G, g)
+    assert_array_equal(sim.W, w)
+    assert np.all(sim.move_ok == sim.move_ok[0])
+
+
 @settings(max_examples=300, deadline=None)
 @given(coord, coord, coord, coord, coord, coord)
 def test_seg_point_matches_shapely(
