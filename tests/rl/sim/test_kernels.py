@@ -176,7 +176,8 @@ def test_geodesics_to_and_from_the_last_target_are_the_all_pairs_rows() -> None:
         cfg = PAPER_SCENARIOS["paper-l"] if n == 15 else PAPER_SCENARIOS["paper-s"]
         for _ in range(5):
             lay = make_layout(cfg, rng, EnvOptions())
-            geo = Geodesics(Obstacles(lay.obstacles), np.vstack([lay.customers, lay.truck[None]]))
+            obstacles = Obstacles(lay.obstacles)  # type: ignore[arg-type]
+            geo = Geodesics(obstacles, np.vstack([lay.customers, lay.truck[None]]))
             full = kernels_graph.shortest_paths(geo._graph)[
                 len(geo.vertices) :, len(geo.vertices) :
             ]
