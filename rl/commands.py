@@ -151,9 +151,37 @@ def resolve_algo(algo: str, critic: str | None) -> str:
     return algo
 
 
+def reward_overrides(items: list[str]) -> dict[str, float]:
+    """``--reward KEY=VALUE`` items as RewardConfig overrides.
+
+    Raises
+    ------
+    InputError
+        For an item without ``=``, an unknown weight or a value that is not a number.
+    """
+    from rl.sim.config import RewardConfig
+
+    names = {f.name for f in dataclasses.fields(RewardConfig)}
+    found: dict[str, float] = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        key = key.strip()
+        if not sep or key not in names:
+            raise InputError(f"expected KEY=VALUE with KEY one of {', '.join(sorted(names))}",
+                             field="reward", id=item)  # fmt: skip
+        try:
+            found[key] = float(value)
+        except ValueError:
+            raise InputError("not a number", field=f"reward.{key}", id=value) from None
+    return found
+
+
 def _train_ppo(algo: str, scenario: str, timesteps: int, seed: int, out: str, resume: bool,
-               progress: bool, device: str) -> None:  # fmt: skip
-    """``planner train --algo mappo|ippo``: the PPO path."""
+               progress: bool, device: str, tuning: dict[str, Any] | None = None,
+               reward: dict[str, float] | None = None) -> None:  # fmt: skip
+    """``planner train --algo mappo|ippo``: the PPO path (``tuning``: learning rate,
+    imitation warm start and critic warm-up; ``reward``: RewardConfig overrides)."""
+    from rl.sim.config import EnvOptions, RewardConfig
     from rl.training.train import TRAIN_SCENARIOS, TrainConfig, train
 
     if scenario not in TRAIN_SCENARIOS:
@@ -165,6 +193,9 @@ def _train_ppo(algo: str, scenario: str, timesteps: int, seed: int, out: str, re
         extra["device"] = device
     elif device != "cpu":
         raise InputError("this PPO path trains on the CPU only", field="device", id=device)
+    extra.update({k: v for k, v in (tuning or {}).items() if v is not None})
+    if reward:
+        extra["options"] = EnvOptions(reward=RewardConfig(**reward))
     cfg = TrainConfig(scenario=scenario, timesteps=timesteps, seed=seed, out=out,
                       critic=PPO_CRITIC[algo], resume=resume, progress_bar=progress,
                       **extra)  # fmt: skip
@@ -216,14 +247,37 @@ def register(app: typer.Typer) -> None:
         device: Annotated[str, typer.Option(help="cpu | cuda | auto (cuda if seen)")] = "cpu",
         resume: Annotated[bool, typer.Option(help="continue from OUT/checkpoint")] = False,
         progress: Annotated[bool, typer.Option(help="rich progress bar")] = True,
+        learning_rate: Annotated[
+            float | None, typer.Option(help="PPO learning rate (mappo, ippo)")
+        ] = None,
+        imitation_steps: Annotated[
+            int | None, typer.Option(help="drone-steps of imitation warm start (mappo, ippo)")
+        ] = None,
+        critic_warmup: Annotated[
+            int | None, typer.Option(help="agent-steps training the critic alone (mappo, ippo)")
+        ] = None,
+        reward: Annotated[
+            list[str] | None,
+            typer.Option(
+                metavar="KEY=VALUE", help="a RewardConfig weight (repeatable; mappo, ippo)"
+            ),
+        ] = None,
     ) -> None:
         """Train a shared drone policy: MAPPO / IPPO (SB3 PPO) or MATD3 / MADDPG (TorchRL)."""
         name = resolve_algo(algo, critic)
         if device not in DEVICES:
             raise InputError(f"must be one of {', '.join(DEVICES)}", field="device", id=device)
         run_dir = out if out is not None else ("runs/ppo" if name in PPO_CRITIC else f"runs/{name}")
-        fn = _train_ppo if name in PPO_CRITIC else _train_offpolicy
-        fn(name, scenario, timesteps, seed, run_dir, resume, progress, device)
+        weights = reward_overrides(reward or [])
+        tuning = {"learning_rate": learning_rate, "imitation_steps": imitation_steps,
+                  "critic_warmup": critic_warmup}  # fmt: skip
+        if name in PPO_CRITIC:
+            _train_ppo(name, scenario, timesteps, seed, run_dir, resume, progress, device,
+                       tuning, weights)  # fmt: skip
+            return
+        if weights or any(v is not None for v in tuning.values()):
+            raise InputError("PPO settings only (mappo, ippo)", field="algo", id=name)
+        _train_offpolicy(name, scenario, timesteps, seed, run_dir, resume, progress, device)
 
     @app.command("rl-eval")
     def rl_eval_cmd(

@@ -37,7 +37,7 @@ from rl.agents.policy import MappoPolicy, SharedPolicy
 from rl.agents.scripted import PolicyController
 from rl.envs.vec_env import DroneVecEnv
 from rl.evaluation.tables import evaluate_controller
-from rl.sim.config import PAPER_SCENARIOS, EnvOptions, Scenario, ScenarioConfig
+from rl.sim.config import PAPER_SCENARIOS, EnvOptions, RewardConfig, Scenario, ScenarioConfig
 from rl.sim.observations import local_size
 from rl.training.checkpoints import SIDECAR_FILE, resume, save_checkpoint
 from rl.training.curves import History, curve_point, new_history, plot_curve, save_history
@@ -115,6 +115,11 @@ class TrainConfig:
             if f.name in _SPELLED or value == getattr(default, f.name):
                 continue
             base += f" --{f.name.replace('_', '-')} {value}"
+        default_reward = RewardConfig()
+        for f in fields(self.options.reward):
+            value = getattr(self.options.reward, f.name)
+            if value != getattr(default_reward, f.name):
+                base += f" --reward {f.name}={value}"
         return base + (" --resume" if self.resume else "")
 
     @property

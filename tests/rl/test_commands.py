@@ -86,3 +86,29 @@ def test_train_rejects_bad_algo_device_and_critic() -> None:
                        (["--algo", "matd3", "--critic", "local"], "critic")):  # fmt: skip
         res = CliRunner().invoke(_app(), ["train", "--timesteps", "10", *args])
         assert isinstance(res.exception, InputError) and res.exception.field == name
+
+
+def test_train_rejects_bad_reward_weights_and_ppo_settings_for_offpolicy() -> None:
+    cases = (
+        (["--reward", "bogus=1"], "reward"),
+        (["--reward", "step_cost"], "reward"),
+        (["--reward", "step_cost=abc"], "reward.step_cost"),
+        (["--algo", "matd3", "--imitation-steps", "10"], "algo"),
+    )
+    for args, name in cases:
+        res = CliRunner().invoke(_app(), ["train", "--timesteps", "10", *args])
+        assert isinstance(res.exception, InputError) and res.exception.field == name
+
+
+def test_reward_overrides_reach_the_config_and_its_command() -> None:
+    from rl.commands import reward_overrides
+    from rl.sim.config import EnvOptions, RewardConfig
+    from rl.training.train import TrainConfig
+
+    weights = reward_overrides(["step_cost=0.05", "collision=2"])
+    assert weights == {"step_cost": 0.05, "collision": 2.0}
+    cfg = TrainConfig(options=EnvOptions(reward=RewardConfig(**weights)), imitation_steps=100)
+    cmd = cfg.command()
+    assert "--reward step_cost=0.05" in cmd and "--reward collision=2.0" in cmd
+    assert "--imitation-steps 100" in cmd
+    assert "--reward" not in TrainConfig().command()
