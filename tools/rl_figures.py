@@ -3,7 +3,7 @@
 Usage::
 
     .venv/bin/python tools/rl_figures.py [--results benchmarks/results/table2.json]
-                                         [--img docs/img]
+                                         [--img docs/img] [--suffix -1m]
 
 The results file holds every finished job of the benchmark: training records (budget, wall
 time, peak memory, the training curve and the periodic evaluations) and evaluation rows (the
@@ -306,14 +306,15 @@ def _baselines(axes: Any, data: dict[str, Any], sizes: Sequence[str]) -> None:
                            lw=1, label=j["method"])  # fmt: skip
 
 
-def make_figures(data: dict[str, Any], img: Path) -> list[Path]:
-    """Write every figure the results allow; returns the files written."""
+def make_figures(data: dict[str, Any], img: Path, suffix: str = "") -> list[Path]:
+    """Write every figure the results allow (``fig4-penalty<suffix>.png`` ...); the files."""
     img.mkdir(parents=True, exist_ok=True)
     made = []
-    for fn, name in ((figure4, "fig4-penalty.png"), (figure5, "fig5-boxplots.png"),
-                     (figure6, "fig6-curves.png")):  # fmt: skip
-        if fn(data, img / name):
-            made.append(img / name)
+    for fn, name in ((figure4, "fig4-penalty"), (figure5, "fig5-boxplots"),
+                     (figure6, "fig6-curves")):  # fmt: skip
+        png = img / f"{name}{suffix}.png"
+        if fn(data, png):
+            made.append(png)
     return made
 
 
@@ -322,9 +323,10 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("--results", type=Path, default=root / "benchmarks/results/table2.json")
     ap.add_argument("--img", type=Path, default=root / "docs/img")
+    ap.add_argument("--suffix", default="", help="appended to the file names, e.g. -1m")
     args = ap.parse_args()
     data = load_results(args.results)
-    for p in make_figures(data, args.img):
+    for p in make_figures(data, args.img, args.suffix):
         print(p)
 
 

@@ -109,6 +109,8 @@ def test_figures_written(figs: ModuleType, tmp_path: Path) -> None:
     assert [p.name for p in made] == ["fig4-penalty.png", "fig5-boxplots.png", "fig6-curves.png"]
     for p in made:
         assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and p.stat().st_size > 10_000
+    again = figs.make_figures(figs.load_results(res), tmp_path / "img", "-1m")
+    assert [p.name for p in again] == [p.name.replace(".png", "-1m.png") for p in made]
     empty: dict[str, Any] = {"meta": {}, "jobs": []}
     assert figs.make_figures(empty, tmp_path / "none") == []
 
