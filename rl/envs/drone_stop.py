@@ -27,7 +27,7 @@ from pettingzoo import ParallelEnv
 
 from rl.sim.config import EnvOptions, Scenario, ScenarioConfig, StopScenario, resolve_scenario
 from rl.sim.drone_sim import DONE, DroneSim
-from rl.sim.observations import global_size, global_state, local_obs, local_size
+from rl.sim.observations import global_size, global_state, local_obs, local_rows, local_size
 from rl.sim.world import make_layout
 
 #: Bound of the observation boxes (observations lie well inside).
@@ -128,7 +128,8 @@ class DroneStopParallelEnv(_SimHolder, ParallelEnv):  # type: ignore[misc]
         )
         self._act_space = drone_action_space(self.options)
         self._continuous = self.options.continuous
-        self._live = np.arange(self.n_drones)
+        self._live = np.arange(self.n_drones, dtype=np.int64)
+        self._live_list: list[int] = self._live.tolist()
         self.state_space = spaces.Box(
             -OBS_BOUND, OBS_BOUND, (global_size(self.options),), dtype=np.float32
         )
@@ -147,17 +148,16 @@ class DroneStopParallelEnv(_SimHolder, ParallelEnv):  # type: ignore[misc]
         """Draw a new layout (reseeding when ``seed`` is given); all drones start loading."""
         sim = self._new_sim(seed)
         self.agents = list(self.possible_agents)
-        self._live = np.arange(self.n_drones)  # drone index of each live agent, in order
+        # drone index of each live agent, in order (an int64 array for the kernels, a list)
+        self._live = np.arange(self.n_drones, dtype=np.int64)
+        self._live_list = self._live.tolist()
         obs, mask = self._obs(sim)
         return obs, self._infos(mask)
 
     def _obs(self, sim: DroneSim) -> tuple[dict[str, np.ndarray], np.ndarray | None]:
         """Observation rows of the live agents (views of one array) and their int8 masks
         (None for continuous actions)."""
-        if len(self.agents) == self.n_drones:
-            obs = local_obs(sim)
-        else:  # finished drones have left: observe only the others
-            obs = local_obs(sim, rows=self._live)
+        obs = local_rows(sim, self._live)
         if self._continuous:
             return dict(zip(self.agents, obs, strict=True)), None
         # The observation ends with the action mask (1.0 / 0.0): no second computation.
@@ -203,19 +203,26 @@ class DroneStopParallelEnv(_SimHolder, ParallelEnv):  # type: ignore[misc]
         assert self.sim is not None, "call reset() first"
         sim = self.sim
         r, terminated, truncated = sim.step(self._actions(actions))
-        agents, live = self.agents, self._live
-        rewards = dict(zip(agents, r[live].tolist(), strict=True))
-        # DONE and LOST are the two last states
-        ended = [True] * len(agents) if terminated else (sim.status[live] >= DONE).tolist()
+        agents, live = self.agents, self._live_list
+        # Python lists, indexed in Python: cheaper than numpy gathers for these few agents.
+        r_all = r.tolist()
+        rewards = dict(zip(agents, [r_all[i] for i in live], strict=True))
+        if terminated:
+            ended = [True] * len(agents)
+        else:  # DONE and LOST are the two last states
+            status = sim.status.tolist()
+            ended = [status[i] >= DONE for i in live]
         terms = dict(zip(agents, ended, strict=True))
         truncs = dict.fromkeys(agents, truncated)
         obs, mask = self._obs(sim)
         infos = self._infos(mask)
         if truncated:
-            self.agents, self._live = [], live[:0]
+            self.agents, self._live_list = [], []
+            self._live = self._live[:0]
         elif any(ended):
             keep = [k for k, e in enumerate(ended) if not e]
-            self.agents, self._live = [agents[k] for k in keep], live[keep]
+            self.agents, self._live_list = [agents[k] for k in keep], [live[k] for k in keep]
+            self._live = np.array(self._live_list, dtype=np.int64)
         return obs, rewards, terms, truncs, infos
 
 

@@ -61,6 +61,7 @@ __all__ = [
     "global_size",
     "global_state",
     "local_obs",
+    "local_rows",
     "local_size",
     "slot_obs",
 ]
@@ -146,6 +147,28 @@ def local_obs(
     else:
         kernels_obs.local_obs(out, idx, sim.t, par, ipar, state, world, geo)
     return out
+
+
+def local_rows(sim: DroneSim, rows: np.ndarray) -> np.ndarray:
+    """:func:`local_obs` of drones ``rows`` (a C-contiguous int64 array) into a new buffer.
+
+    The same kernel and so the same bits, called through its entry point with the argument
+    tuple kept on ``sim``: the PettingZoo env calls it every step, where the checks and
+    keyword handling of :func:`local_obs` cost about as much as a small stop's features.
+    """
+    call = sim.obs_entries.get("rows")
+    if call is None:
+        par, ipar, state, world, geo, n_local, _ = _prepared(sim)
+        out = np.empty((len(rows), n_local), dtype=np.float32)
+        fn = entry(kernels_obs.local_obs, (out, rows, sim.t, par, ipar, state, world, geo))
+
+        def call(rows: np.ndarray, t: int) -> np.ndarray:  # holds no reference to sim
+            out = np.empty((len(rows), n_local), dtype=np.float32)
+            fn(out, rows, t, par, ipar, state, world, geo)
+            return out
+
+        sim.obs_entries["rows"] = call
+    return call(rows, sim.t)  # type: ignore[no-any-return]
 
 
 def global_state(sim: DroneSim, out: np.ndarray | None = None) -> np.ndarray:
