@@ -19,7 +19,7 @@ import typer.core
 
 from planner.cli.app import EXIT_INFEASIBLE, EXIT_INTERRUPTED, _command, app, console
 from planner.cli.live import live_status, stop_on_interrupt
-from planner.cli.side_bound import SideBound
+from planner.cli.side_bound import MIN_SECONDS, SideBound
 from planner.model.errors import InputError
 
 if TYPE_CHECKING:
@@ -142,7 +142,7 @@ def solve(
         typer.Option(
             "--bound/--no-bound",
             help="Compute a proven upper bound (bound, gap) beside the solver, in a second "
-            "process with the same time limit.",
+            f"process with the same time limit (limits of {MIN_SECONDS:g} s and more).",
         ),
     ] = True,
 ) -> int:
@@ -165,7 +165,9 @@ def solve(
         raise InputError(f"must be > 0, got {time_limit}", field="time_limit")
     solver_s = max(0.05, _seconds_left(time_limit, plot is not None))
     with (
-        SideBound(inst, time.time() + solver_s) if bound else nullcontext() as side,
+        SideBound(inst, time.time() + solver_s)
+        if bound and solver_s >= MIN_SECONDS
+        else nullcontext() as side,
         stop_on_interrupt() as interrupt,
         live_status(method, not quiet),
     ):

@@ -3,15 +3,18 @@
 The bound (:func:`planner.bounds.upper_bound`) and the search both want the whole time
 limit: on paper-l the bound needs ~10 s to come within 1 % while 2 s leave it at +220 %.
 Run one after the other they would share the limit; run side by side (the search is
-single-threaded) each gets all of it. The child is forked before the solver starts (no
-threads yet, numba not imported), ignores Ctrl-C (the parent stops it) and sends one
-``(bound, method)`` pair through a pipe. Anything that goes wrong in the child only means
-no bound: the solve itself never depends on it.
+single-threaded) each gets all of it. The child runs at a lower priority, and only for
+limits of at least :data:`MIN_SECONDS` (a shorter bound is too weak to be worth a core).
+It is forked before the solver starts (no threads yet, numba not imported), ignores Ctrl-C
+(the parent stops it) and sends one ``(bound, method)`` pair through a pipe. Anything that
+goes wrong in the child only means no bound: the solve itself never depends on it.
 """
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing
+import os
 import signal
 import time
 from multiprocessing.connection import Connection
@@ -19,10 +22,19 @@ from types import TracebackType
 
 from planner.model.instance import Instance
 
+#: The least solver time (s) for which ``planner solve`` computes the side bound: at 1-2 s
+#: its column generation has not converged even on paper-m (1 s: 2,146 against 782.8).
+MIN_SECONDS = 3.0
+
 
 def _child(instance: Instance, deadline_s: float, conn: Connection) -> None:
     """Compute the bound until ``deadline_s`` (``time.time()`` clock) and send it."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    # A lower priority: on a busy machine the solver, not the bound, keeps its time limit
+    # (measured: at --time-limit 2 on a loaded 2-core machine the hybrid ran 3.1-3.5 s
+    # beside an equal-priority bound, 2.2 s alone).
+    with contextlib.suppress(OSError, AttributeError):
+        os.nice(10)
     try:
         from planner.bounds import upper_bound
 
