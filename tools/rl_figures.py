@@ -3,7 +3,7 @@
 Usage::
 
     .venv/bin/python tools/rl_figures.py [--results benchmarks/results/table2.json]
-                                         [--img docs/img] [--suffix -1m]
+                                         [--img docs/img] [--suffix=-1m]
 
 The results file holds every finished job of the benchmark: training records (budget, wall
 time, peak memory, the training curve and the periodic evaluations) and evaluation rows (the
@@ -323,7 +323,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("--results", type=Path, default=root / "benchmarks/results/table2.json")
     ap.add_argument("--img", type=Path, default=root / "docs/img")
-    ap.add_argument("--suffix", default="", help="appended to the file names, e.g. -1m")
+    ap.add_argument("--suffix", default="", help="appended to the file names, e.g. --suffix=-1m")
     args = ap.parse_args()
     data = load_results(args.results)
     for p in make_figures(data, args.img, args.suffix):
