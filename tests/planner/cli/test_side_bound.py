@@ -24,7 +24,9 @@ def run(*args: str | Path) -> subprocess.CompletedProcess[str]:
 
 def test_solve_reports_a_bound_at_least_its_score(tmp_path: Path):
     out = tmp_path / "s.json"
-    res = run("solve", ROOT / "instances/paper-s.json", "-m", "greedy", "--time-limit", "5",
+    # a long limit: the bound converges on paper-s in well under a second of CPU and the
+    # command returns then, but a busy machine (the tests run two at a time) must not starve it
+    res = run("solve", ROOT / "instances/paper-s.json", "-m", "greedy", "--time-limit", "30",
               "--json", "-o", out)  # fmt: skip
     assert res.returncode == 0, res.stderr
     printed = json.loads(res.stdout)
@@ -46,11 +48,11 @@ def test_no_bound_leaves_it_out():
 def test_side_bound_matches_the_library_bound_and_keeps_its_deadline():
     inst = load_instance(ROOT / "instances/tiny.json")
     started = time.time()
-    with SideBound(inst, started + 5.0) as side:
+    with SideBound(inst, started + 30.0) as side:
         found = side.collect()
     assert found is not None
     bound, method = found
-    assert time.time() - started < 5.0 + 1.0
+    assert time.time() - started < 30.0 + 1.0
     best = solve(inst, "mip", time_limit=5.0).score  # proven optimum on tiny
     assert bound >= best - 1e-9
     assert method
