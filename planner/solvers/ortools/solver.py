@@ -185,8 +185,7 @@ def _search(data: PlanData, opts: OrtoolsParams, best: Best, budget: Budget) -> 
     lines = linearise(data, best.routes if opts.tangents else None)
     todo, first = opts.rounds, True
     while todo > 0 and not search.done():
-        seconds = search.left() / todo
-        found = _round(data, opts, scales, best, lines, window, seconds, first=first)
+        found = _round(data, opts, scales, best, lines, window, search, todo, first=first)
         todo, first = todo - 1, False
         if found is not None:
             best.offer(data, found, "ortools")
@@ -223,17 +222,20 @@ def _round(
     best: Best,
     lines: Linearisation,
     window: Window,
-    seconds: float,
+    search: Budget,
+    todo: int,
     *,
     first: bool,
 ) -> list[list[int]] | None:
-    """One OR-Tools search of ``seconds``; its routes, or ``None`` if it found none."""
+    """One OR-Tools search of a ``todo``-th of what is left of ``search``, counted after the
+    model is built (on 1,000 parking points building it takes seconds: counted before, a
+    10 s limit ran 10.2-12.7 s); its routes, or ``None`` if it found none."""
     model = build_model(
         data, scales, lines, travel_weight=opts.travel_weight, window=window,
         balance_weight=opts.balance_weight,
     )  # fmt: skip
     own_start = first and opts.first_solution != GREEDY_START
-    sp = _search_parameters(opts, seconds, own_start=own_start)
+    sp = _search_parameters(opts, max(0.001, search.left()) / todo, own_start=own_start)
     _watch(model, data, best)
     routing = model.routing
     if own_start:
