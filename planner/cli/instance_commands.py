@@ -54,6 +54,9 @@ def generate(
     ] = None,
     obstacles: Annotated[int | None, typer.Option("--obstacles")] = None,
     area_km: Annotated[float | None, typer.Option("--area-km")] = None,
+    horizon_min: Annotated[
+        float | None, typer.Option("--horizon-min", help="Reward decay horizon (minutes).")
+    ] = None,
 ) -> int:
     """Generate an instance in the paper's setting."""
     from planner.instances.generate import generate as run_generate
@@ -68,6 +71,7 @@ def generate(
         "customers_per_stop": customers_per_stop,
         "obstacles": obstacles,
         "area_km": area_km,
+        "horizon_min": horizon_min,
     }
     for name, value in knobs.items():
         values = value if isinstance(value, tuple) else (value,)

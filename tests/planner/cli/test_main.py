@@ -125,6 +125,11 @@ def test_generate_matches_bundled_instance(tmp_path: Path):
     data = json.loads(out.read_text())
     assert len(data["trucks"]) == 3
     assert run("generate", "--preset", "paper-xl", "-o", out).returncode == 2
+    short = run("generate", "--preset", "paper-s", "--horizon-min", "240", "-o", out)
+    assert short.returncode == 0, short.stderr
+    assert json.loads(out.read_text())["reward_decay"]["horizon_min"] == 240.0
+    bad = run("generate", "--preset", "paper-s", "--horizon-min", "-1", "-o", out)
+    assert bad.returncode == 2 and "--horizon-min" in bad.stderr
 
 
 def _write(path: Path, data: dict) -> Path:
