@@ -34,7 +34,7 @@ from planner.model.tolerances import SEARCH_BALANCE_EPS_MIN
 from planner.planning.plan_data import PlanData
 from planner.routing.budget import TimeBudget, out_of_time
 from planner.routing.moves import relocate
-from planner.routing.search import changed_stops, local_search, locate
+from planner.routing.search import accepts, changed_stops, is_new_best, local_search, locate
 from planner.routing.state import RouteState
 
 #: The perturbation kinds, the first level of the tree.
@@ -266,13 +266,13 @@ def tree_guided_ils(
         balanced = v <= SEARCH_BALANCE_EPS_MIN
         gain = s - cur_s if balanced else 0.0
         tree.backup(path, gain / (priced + MOVE_COST_OFFSET))
-        if balanced and (best_v > SEARCH_BALANCE_EPS_MIN or s > best_s + 1e-9):
+        if is_new_best(s, v, best_s, best_v):
             best_s, best_v, best = s, v, state.stops()
             stats.history.append((clock.elapsed(), best_s))
             if on_best is not None:
                 on_best(best_s, best)
         threshold = accept_fraction * abs(best_s) * max(0.0, 1.0 - progress)
-        if (balanced and s >= cur_s - threshold) or (cur_v > SEARCH_BALANCE_EPS_MIN and v < cur_v):
+        if accepts(s, v, cur_s, cur_v, threshold):
             cur_s, cur_v, cur = s, v, state.stops()
         else:
             state.set_routes(cur)

@@ -46,6 +46,20 @@ def improves(s_new: float, v_new: float, s_cur: float, v_cur: float) -> bool:
     return s_new > s_cur + IMPROVE_EPS
 
 
+def is_new_best(s: float, v: float, best_s: float, best_v: float) -> bool:
+    """The ILS's record rule (heuristic and MCTS): a balanced plan beats an unbalanced
+    best, and a balanced best only by scoring more."""
+    balanced = v <= SEARCH_BALANCE_EPS_MIN
+    return balanced and (best_v > SEARCH_BALANCE_EPS_MIN or s > best_s + 1e-9)
+
+
+def accepts(s: float, v: float, cur_s: float, cur_v: float, threshold: float) -> bool:
+    """The ILS's acceptance rule (heuristic and MCTS): a balanced plan within ``threshold``
+    of the current one, or while the current one is unbalanced, a less unbalanced plan."""
+    balanced = v <= SEARCH_BALANCE_EPS_MIN
+    return (balanced and s >= cur_s - threshold) or (cur_v > SEARCH_BALANCE_EPS_MIN and v < cur_v)
+
+
 def locate(state: RouteState) -> dict[int, tuple[int, int]]:
     """``stop -> (truck, position)`` of the current plan."""
     return {p: (v, i) for v, c in enumerate(state.routes) for i, p in enumerate(c.stops)}

@@ -32,7 +32,7 @@ from planner.model.instance import Instance
 from planner.model.tolerances import SEARCH_BALANCE_EPS_MIN
 from planner.planning.plan_data import PlanData, build_solution, plan_data
 from planner.routing.schedules import final_schedules
-from planner.routing.search import local_search, neighbour_lists, perturb
+from planner.routing.search import accepts, is_new_best, local_search, neighbour_lists, perturb
 from planner.routing.state import RouteState
 from planner.solvers.budget import Budget
 from planner.solvers.greedy import GreedyParams, solve_greedy
@@ -134,8 +134,7 @@ def iterated_local_search(
         touched = perturb(state, near, rng, strength)
         stats.priced += local_search(state, near, rng, budget=budget, active=touched)
         s, v = state.score(), state.violation()
-        balanced = v <= SEARCH_BALANCE_EPS_MIN
-        if balanced and (best_v > SEARCH_BALANCE_EPS_MIN or s > best_s + 1e-9):
+        if is_new_best(s, v, best_s, best_v):
             best_s, best_v, best = s, v, state.stops()
             last_best = rounds
             stats.history.append((budget.elapsed(), best_s))
@@ -143,7 +142,7 @@ def iterated_local_search(
             if on_best is not None:
                 on_best(best_s, best)
         threshold = ACCEPT_FRACTION * abs(best_s) * max(0.0, 1.0 - progress)
-        if (balanced and s >= cur_s - threshold) or (cur_v > SEARCH_BALANCE_EPS_MIN and v < cur_v):
+        if accepts(s, v, cur_s, cur_v, threshold):
             cur_s, cur_v, cur = s, v, state.stops()
         else:
             _restore(state, cur)
