@@ -16,28 +16,11 @@ def shortest_paths(graph: np.ndarray) -> np.ndarray:
 
     Dijkstra from every source with a linear scan for the next node, which beats a heap on
     these small dense visibility graphs. Every distance is ``d[u] + w(u, v)`` of the
-    settled predecessor, as in any Dijkstra, so the values equal scipy's exactly.
+    settled predecessor, as in any Dijkstra, so the values equal scipy's exactly. It is
+    :func:`shortest_paths_from` over every source with no early stop.
     """
     n = graph.shape[0]
-    out = np.full((n, n), np.inf)
-    done = np.empty(n, dtype=np.bool_)
-    for s in range(n):
-        d = out[s]
-        d[s] = 0.0
-        done[:] = False
-        for _ in range(n):
-            u, best = -1, np.inf
-            for v in range(n):
-                if not done[v] and d[v] < best:
-                    u, best = v, d[v]
-            if u < 0:
-                break
-            done[u] = True
-            for v in range(n):
-                x = best + graph[u, v]
-                if x < d[v]:
-                    d[v] = x
-    return out
+    return shortest_paths_from(graph, np.arange(n), np.full(n, -1, dtype=np.int64))
 
 
 @njit(cache=True)
