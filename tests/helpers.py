@@ -16,6 +16,7 @@ from collections.abc import Iterator
 from dataclasses import replace
 from functools import cache
 from pathlib import Path
+from typing import Any
 
 from planner.evaluation.evaluator import evaluate
 from planner.instances.generate import generate, preset_config
@@ -169,6 +170,23 @@ def tiny_instance(
     return inst
 
 
+def random_fleet(rng: Any) -> tuple[tuple[Any, ...], Any]:
+    """One or two random trucks ``(start, end, drones)`` in a 6 km square and objective
+    weights (each kept with probability 0.6, rounded to 0.01), drawn from ``rng``."""
+    import numpy as np
+
+    trucks = tuple(
+        (
+            (float(rng.uniform(0, 6)), float(rng.uniform(0, 6))),
+            (float(rng.uniform(0, 6)), float(rng.uniform(0, 6))),
+            int(rng.integers(1, 4)),
+        )
+        for _ in range(int(rng.integers(1, 3)))
+    )
+    weights = np.round(rng.uniform(0, 1, 4) * (rng.uniform(size=4) < 0.6), 2)
+    return trucks, weights
+
+
 def stress(seconds: float, seed: int = 0) -> tuple[int, list[str]]:
     """Random MIP-vs-brute-force comparisons for ``seconds``; returns (cases, failures)."""
     import time
@@ -183,15 +201,7 @@ def stress(seconds: float, seed: int = 0) -> tuple[int, list[str]]:
     cases, bad = 0, []
     while time.perf_counter() - started < seconds:
         n_p = int(rng.integers(2, 5))
-        trucks = tuple(
-            (
-                (float(rng.uniform(0, 6)), float(rng.uniform(0, 6))),
-                (float(rng.uniform(0, 6)), float(rng.uniform(0, 6))),
-                int(rng.integers(1, 4)),
-            )
-            for _ in range(int(rng.integers(1, 3)))
-        )
-        weights = np.round(rng.uniform(0, 1, 4) * (rng.uniform(size=4) < 0.6), 2)
+        trucks, weights = random_fleet(rng)
         obj = Objective(*(float(x) for x in weights)) if weights.any() else Objective()
         inst = tiny_instance(
             int(rng.integers(1000)),

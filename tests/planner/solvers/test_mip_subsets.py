@@ -17,7 +17,7 @@ from planner.solvers.mip.candidates import build_candidates, plan_score
 from planner.solvers.mip.solver import solve_mip
 from planner.solvers.mip.subsets import SubsetBound, route_frontiers, slack, subset_bound
 from planner.solvers.result import Status
-from tests.helpers import brute_force, tiny_instance
+from tests.helpers import brute_force, random_fleet, tiny_instance
 
 SAME_DEPOT = (0.0, 0.0)
 CASES: dict[str, dict[str, object]] = {
@@ -145,15 +145,7 @@ def test_random_tiny_instances_match_brute_force(subsets: bool) -> None:
     OPTIMAL claim, with and without the DP, is the brute-force optimum."""
     rng = np.random.default_rng(2026)
     for _ in range(12):
-        trucks = tuple(
-            (
-                (float(rng.uniform(0, 6)), float(rng.uniform(0, 6))),
-                (float(rng.uniform(0, 6)), float(rng.uniform(0, 6))),
-                int(rng.integers(1, 4)),
-            )
-            for _ in range(int(rng.integers(1, 3)))
-        )
-        weights = np.round(rng.uniform(0, 1, 4) * (rng.uniform(size=4) < 0.6), 2)
+        trucks, weights = random_fleet(rng)
         inst = tiny_instance(
             int(rng.integers(1000)),
             parking=int(rng.integers(2, 5)),
