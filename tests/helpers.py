@@ -170,6 +170,18 @@ def tiny_instance(
     return inst
 
 
+def run_planner(*args: str | Path) -> Any:
+    """``planner ARGS...`` in a fresh interpreter (a ``subprocess.CompletedProcess`` with
+    text output), run from the repository root."""
+    import subprocess
+    import sys
+
+    return subprocess.run(
+        [sys.executable, "-m", "planner.cli.main", *map(str, args)],
+        capture_output=True, text=True, cwd=ROOT, timeout=300,
+    )  # fmt: skip
+
+
 def random_fleet(rng: Any) -> tuple[tuple[Any, ...], Any]:
     """One or two random trucks ``(start, end, drones)`` in a 6 km square and objective
     weights (each kept with probability 0.6, rounded to 0.01), drawn from ``rng``."""

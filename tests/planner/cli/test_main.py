@@ -3,21 +3,12 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
 from tests.helpers import DATA, ROOT, TSPLIB, WORKED
-
-PLANNER = [sys.executable, "-m", "planner.cli.main"]
-
-
-def run(*args: str | Path) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [*PLANNER, *map(str, args)], capture_output=True, text=True, cwd=ROOT, timeout=300
-    )
+from tests.helpers import run_planner as run
 
 
 def test_solve_then_evaluate_json(tmp_path: Path):

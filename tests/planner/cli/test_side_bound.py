@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -12,14 +10,7 @@ from planner.cli.side_bound import SideBound
 from planner.io.json_io import load_instance
 from planner.solvers import solve
 from tests.helpers import ROOT
-
-PLANNER = [sys.executable, "-m", "planner.cli.main"]
-
-
-def run(*args: str | Path) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [*PLANNER, *map(str, args)], capture_output=True, text=True, cwd=ROOT, timeout=300
-    )
+from tests.helpers import run_planner as run
 
 
 def test_solve_reports_a_bound_at_least_its_score(tmp_path: Path):
