@@ -18,10 +18,18 @@ import math
 import numpy as np
 from numba import njit
 
+from planner.model.tolerances import PATH_TOLERANCE_KM
 from rl.sim.kernels.cache import drop_stale_caches
 
 #: Tolerance of the separating-axis and inside tests (km): touching is not entering.
 EPS = 1e-9
+#: Tolerance of a continuous move's obstacle test (km): a move that reaches into an obstacle
+#: by less is not blocked. It is the planner's rule for flown paths
+#: (:data:`planner.model.tolerances.PATH_TOLERANCE_KM`, 1 mm), so that every move the
+#: simulation lets a drone fly passes the evaluator's path check. A policy's command is
+#: float32 and may blend waypoint directions: a drone rounding a corner misses the exact
+#: vertex by micrometres, which :data:`EPS` alone counted as hitting the obstacle.
+GRAZE_KM = PATH_TOLERANCE_KM
 
 
 drop_stale_caches()
@@ -122,15 +130,17 @@ def _sat_hit(
     valid: np.ndarray,
     pmin: np.ndarray,
     pmax: np.ndarray,
+    eps: float = EPS,
 ) -> bool:
     """Separating-axis test of the segment ``a -> b`` against convex piece ``p``: the piece's
-    edge normals, then the segment's own normal; True when no axis separates them."""
+    edge normals, then the segment's own normal; True when no axis separates them (by more
+    than ``-eps``: an overlap up to ``eps`` counts as touching)."""
     for v in range(verts.shape[1]):
         if not valid[p, v]:
             continue
         nx, ny = normals[p, v, 0], normals[p, v, 1]
         pa, pb = ax * nx + ay * ny, bx * nx + by * ny
-        if max(pa, pb) <= pmin[p, v] + EPS or pmax[p, v] <= min(pa, pb) + EPS:
+        if max(pa, pb) <= pmin[p, v] + eps or pmax[p, v] <= min(pa, pb) + eps:
             return False
     mx, my = -(by - ay), bx - ax
     ml = math.hypot(mx, my)
@@ -141,7 +151,7 @@ def _sat_hit(
         for v in range(verts.shape[1]):
             pv = verts[p, v, 0] * mx + verts[p, v, 1] * my
             lo, hi = min(lo, pv), max(hi, pv)
-        if hi <= c + EPS or lo >= c - EPS:
+        if hi <= c + eps or lo >= c - eps:
             return False
     return True
 
@@ -153,8 +163,10 @@ def segments_from(
     ends: np.ndarray,
     geom: tuple,  # type: ignore[type-arg]
     out: np.ndarray,
+    eps: float = EPS,
 ) -> None:
-    """Whether each segment ``a -> ends[j]`` meets the interior of an obstacle (``out[j]``).
+    """Whether each segment ``a -> ends[j]`` meets the interior of an obstacle (``out[j]``),
+    touching within ``eps`` not counted.
 
     Separating-axis test (:func:`_sat_hit`) against every convex piece whose bounding box
     it overlaps, then, for triangulated concave polygons, whether its midpoint is strictly
@@ -184,7 +196,7 @@ def segments_from(
             ux, uy = bx - ax, by - ay
             if cone and _outside_cone(cones[p], ux, uy, ux * ux + uy * uy):
                 continue
-            out[j] = _sat_hit(p, ax, ay, bx, by, verts, normals, valid, pmin, pmax)
+            out[j] = _sat_hit(p, ax, ay, bx, by, verts, normals, valid, pmin, pmax, eps)
     if len(coff) > 1 and box.shape[0] > 0:
         for j in range(ne):
             if not out[j]:
@@ -194,12 +206,12 @@ def segments_from(
 
 
 @njit(cache=True)
-def enters(ax: float, ay: float, bx: float, by: float, geom: tuple) -> bool:  # type: ignore[type-arg]
+def enters(ax: float, ay: float, bx: float, by: float, geom: tuple, eps: float = EPS) -> bool:  # type: ignore[type-arg]
     """Whether the single segment ``a -> b`` meets an obstacle interior (:func:`segments_from`)."""
     end = np.empty((1, 2))
     end[0, 0], end[0, 1] = bx, by
     out = np.empty(1, dtype=np.bool_)
-    segments_from(ax, ay, end, geom, out)
+    segments_from(ax, ay, end, geom, out, eps)
     return out[0]
 
 

@@ -22,7 +22,7 @@ import numpy as np
 from numba import njit
 
 from rl.sim.kernels.events import collisions, deliver, dock, drain_batteries
-from rl.sim.kernels.geometry import enters, geodesic_row, segments_from
+from rl.sim.kernels.geometry import GRAZE_KM, enters, geodesic_row, segments_from
 from rl.sim.kernels.params import (
     BATTERY_STEPS,
     CONTINUOUS,
@@ -46,6 +46,9 @@ from rl.sim.kernels.params import (
     W_STEP,
     W_UNRETURNED,
 )
+
+#: Halvings that find where a blocked continuous move meets the obstacle (1/4096 of it).
+CONTACT_BISECTIONS = 12
 
 
 @njit(cache=True)
@@ -268,6 +271,44 @@ def _move(
     return new, n_blocked
 
 
+@njit(cache=True)
+def _free_move(ox: float, oy: float, ex: float, ey: float, geom: tuple) -> bool:  # type: ignore[type-arg]
+    """Whether a continuous move ``o -> e`` may be flown: it grazes no obstacle by more than
+    :data:`~rl.sim.kernels.geometry.GRAZE_KM`, and it ends strictly outside every obstacle
+    (to the geodesics' own tolerance, so that the next step's shortest paths exist)."""
+    if not enters(ox, oy, ex, ey, geom):  # the common case: one test
+        return True
+    return not enters(ox, oy, ex, ey, geom, GRAZE_KM) and not enters(ex, ey, ex, ey, geom)
+
+
+@njit(cache=True)
+def _slide(ox: float, oy: float, mx: float, my: float, lo: float, geom: tuple) -> tuple:  # type: ignore[type-arg]
+    """The move flown instead of a blocked ``m`` from ``o``: the free part ``lo * m`` before
+    the contact, or, when longer along ``m``, ``m`` less its component along the normal of
+    one of the obstacle faces near the move (sliding along that face), if that is free.
+
+    Sliding is what keeps a drone that hugs a wall and is commanded a hair into it moving:
+    without it every fraction of the move ends inside, and the drone stays put."""
+    verts, normals, valid, _, _, box = geom[:6]
+    bx, by = lo * mx, lo * my
+    best = bx * mx + by * my
+    lox, hix = min(ox, ox + mx), max(ox, ox + mx)
+    loy, hiy = min(oy, oy + my), max(oy, oy + my)
+    for p in range(box.shape[0]):
+        if not (lox <= box[p, 2] and hix >= box[p, 0] and loy <= box[p, 3] and hiy >= box[p, 1]):
+            continue
+        for v in range(verts.shape[1]):
+            if not valid[p, v]:
+                continue
+            nx, ny = normals[p, v, 0], normals[p, v, 1]
+            dot = mx * nx + my * ny
+            sx, sy = mx - dot * nx, my - dot * ny
+            gain = sx * mx + sy * my
+            if gain > best and _free_move(ox, oy, ox + sx, oy + sy, geom):
+                bx, by, best = sx, sy, gain
+    return bx, by
+
+
 @njit(cache=True, inline="always")
 def _move_continuous(
     u: np.ndarray,
@@ -286,8 +327,11 @@ def _move_continuous(
 
     Kinematic: the move is ``u * step_km``. Damped: ``v <- (1 - k) v + k * speed * u``,
     clipped to the speed, and the move is ``v * dt``. A move whose segment enters an
-    obstacle interior is blocked (the drone stays, its velocity drops to zero), as in the
-    discrete action sets. Returns ``(new positions, blocked moves)``.
+    obstacle interior (by more than :data:`~rl.sim.kernels.geometry.GRAZE_KM`) is blocked:
+    the drone flies only the part before the contact (to within ``2**-CONTACT_BISECTIONS``
+    of the move) and pays the obstacle penalty. Stopping at the contact rather than where
+    it was means the next step starts from a new point, so a deterministic policy cannot
+    repeat the same blocked move for ever. Returns ``(new positions, blocked moves)``.
     """
     n = old.shape[0]
     speed = step_km / dt
@@ -306,11 +350,18 @@ def _move_continuous(
             vx, vy = mx / dt, my / dt
         if not movers[i]:
             mx, my, vx, vy = 0.0, 0.0, 0.0, 0.0
-        blocked = (mx != 0.0 or my != 0.0) and enters(
-            old[i, 0], old[i, 1], old[i, 0] + mx, old[i, 1] + my, geom
-        )
-        if blocked:
-            mx, my, vx, vy = 0.0, 0.0, 0.0, 0.0
+        ox, oy = old[i, 0], old[i, 1]
+        if (mx != 0.0 or my != 0.0) and not _free_move(ox, oy, ox + mx, oy + my, geom):
+            # stop short of the obstacle: the longest free part of the move, by bisection
+            lo, hi = 0.0, 1.0
+            for _ in range(CONTACT_BISECTIONS):
+                mid = 0.5 * (lo + hi)
+                if _free_move(ox, oy, ox + mid * mx, oy + mid * my, geom):
+                    lo = mid
+                else:
+                    hi = mid
+            mx, my = _slide(ox, oy, mx, my, lo, geom)
+            vx, vy = mx / dt, my / dt
             r[i] -= w_obstacle
             n_blocked += 1
         new[i, 0], new[i, 1] = old[i, 0] + mx, old[i, 1] + my

@@ -95,14 +95,26 @@ def test_no_position_is_ever_inside_an_obstacle(
         assert not _inside_building(*sim.pos[0])
 
 
-def test_a_move_into_an_obstacle_is_blocked_and_counted() -> None:
+def test_a_move_into_an_obstacle_stops_at_its_face_and_is_counted() -> None:
     sim = hand_sim([(0.9, 0.9)], KINEMATIC, obstacles=(BUILDING,))
     airborne(sim, 0, 0.05, 0.0, carrying=True)
-    sim.step(np.array([[1.0, 0.0]]))
-    assert sim.pos[0].tolist() == [0.05, 0.0] and sim.stats.blocked == 1
-    assert sim.vel[0].tolist() == [0.0, 0.0]
+    sim.step(np.array([[1.0, 0.0]]))  # the face is 0.05 km ahead: half the move is flown
+    assert sim.pos[0] == pytest.approx([0.1, 0.0], abs=STEP_KM / 4096) and sim.stats.blocked == 1
+    assert sim.vel[0] * sim.opt.dt_min == pytest.approx(sim.pos[0] - [0.05, 0.0])
     sim.step(np.array([[0.0, 1.0]]))  # along the face: free
-    assert sim.pos[0] == pytest.approx([0.05, 0.1]) and sim.stats.blocked == 1
+    assert sim.pos[0, 1] == pytest.approx(0.1) and sim.stats.blocked == 1
+
+
+def test_a_drone_hugging_a_wall_slides_along_it() -> None:
+    # On the face x = 0.1, commanded a hair into the wall: every part of the move ends
+    # inside, so the drone slides along the face instead of staying put.
+    sim = hand_sim([(0.9, 0.9)], KINEMATIC, obstacles=(BUILDING,))
+    airborne(sim, 0, 0.1, -0.1, carrying=True)
+    u = np.array([1e-3, 1.0]) / math.hypot(1e-3, 1.0)
+    sim.step(u[None])
+    assert sim.pos[0, 0] == pytest.approx(0.1, abs=1e-12) and sim.stats.blocked == 1
+    assert sim.pos[0, 1] == pytest.approx(-0.1 + u[1] * STEP_KM)
+    assert not _inside_building(*sim.pos[0])
 
 
 @settings(max_examples=80, deadline=None)
