@@ -27,6 +27,12 @@ ActionSet = Literal["4dir", "8dir", "continuous"]
 ACTION_SETS: tuple[str, ...] = ("4dir", "8dir", "continuous")
 DYNAMICS: tuple[str, ...] = ("kinematic", "damped")
 Dynamics = Literal["kinematic", "damped"]
+#: Largest :attr:`EnvOptions.clearance_km`: a tenth of the gap random layouts keep between
+#: obstacles (:data:`rl.sim.world.OBSTACLE_GAP_KM`), so pushed-out corners stay in the open.
+MAX_CLEARANCE_KM = 0.005
+#: The valid values of :attr:`EnvOptions.assignment`.
+ASSIGNMENTS: tuple[str, ...] = ("free", "lpt")
+Assignment = Literal["free", "lpt"]
 
 
 @dataclass(frozen=True)
@@ -101,6 +107,22 @@ class EnvOptions:
         Padding of the centralised critic's global state.
     damping
         Velocity blend of the damped dynamics, in ``(0, 1]``.
+    assignment
+        Who decides which drone serves which customer of a stop that does not fix it
+        (a random :class:`ScenarioConfig`, or a :class:`StopScenario` without
+        ``assignment``): ``"free"`` (the default and the paper's Table 2 setting: any drone
+        may serve any customer, the policy chooses) or ``"lpt"`` (at reset each drone gets
+        the customers that LPT on the shortest-path round-trip times gives it -- the
+        assignment the scripted controller flies and the planner's OR stage makes -- and may
+        serve only those; the policy chooses the order and flies them).
+    clearance_km
+        The clearance (km) the waypoint directions keep from obstacle walls: the shortest
+        paths the observation and the shaping follow turn around the obstacles' corners
+        pushed out by it (:func:`rl.sim.geometry.pushed_out`). 0, the default, follows the
+        exact shortest paths, which touch the corners; a learned policy's float32 commands
+        then graze walls by micrometres, which the move rule counts as hitting them
+        (:data:`rl.sim.kernels.geometry.GRAZE_KM`). The shipped continuous policy flies
+        with 1 m.
     reward
         The reward weights.
     """
@@ -118,6 +140,8 @@ class EnvOptions:
     max_drones: int = 16
     max_customers: int = 48
     damping: float = 0.25
+    assignment: Assignment = "free"
+    clearance_km: float = 0.0
     reward: RewardConfig = field(default_factory=RewardConfig)
 
     def __post_init__(self) -> None:
@@ -136,6 +160,15 @@ class EnvOptions:
                 field="dynamics",
                 id="EnvOptions",
             )
+        if self.assignment not in ASSIGNMENTS:
+            raise InputError(
+                f"unknown assignment (choose {', '.join(ASSIGNMENTS)})",
+                field="assignment",
+                id="EnvOptions",
+            )
+        if not 0.0 <= self.clearance_km <= MAX_CLEARANCE_KM:
+            raise InputError(f"must be in [0, {MAX_CLEARANCE_KM}]", field="clearance_km",
+                             id="EnvOptions")  # fmt: skip
         if not 0.0 < self.damping <= 1.0:
             raise InputError("must be in (0, 1]", field="damping", id="EnvOptions")
         if not self.dt_s > 0.0:

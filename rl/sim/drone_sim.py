@@ -23,11 +23,12 @@ DONE or LOST and is truncated after ``max_steps`` steps.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
 
+from planner.model.lpt import lpt_assignment
 from rl.sim.config import EnvOptions
 from rl.sim.geometry import Geodesics, Obstacles
 from rl.sim.kernels import step as ks
@@ -92,6 +93,16 @@ class Stats:
     sorties: list[FlightRecord] = field(default_factory=list)
 
 
+def lpt_allowed(round_trip_min: np.ndarray, n_drones: int) -> np.ndarray:
+    """``(n_drones, C)``: which drone may serve which customer under LPT on the round trips
+    (:func:`planner.model.lpt.lpt_assignment`, as the scripted controller and the planner's
+    stop schedules deal them out)."""
+    allowed = np.zeros((n_drones, len(round_trip_min)), dtype=bool)
+    for i, queue in enumerate(lpt_assignment(round_trip_min, n_drones)):
+        allowed[i, queue] = True
+    return allowed
+
+
 class DroneSim:
     """State and dynamics of one stop; the envs in :mod:`rl.envs.drone_stop` wrap it.
 
@@ -122,7 +133,8 @@ class DroneSim:
         self.obstacles = Obstacles(layout.obstacles)  # type: ignore[arg-type]
         customers = np.ascontiguousarray(layout.customers, dtype=float).reshape(c, 2)
         truck = np.ascontiguousarray(layout.truck, dtype=float)
-        self.geo = Geodesics(self.obstacles, np.vstack([customers, truck[None]]))
+        targets = np.vstack([customers, truck[None]])
+        self.geo = Geodesics(self.obstacles, targets, options.clearance_km)
         spec = layout.drone
         #: The kernels' parameters (:mod:`rl.sim.kernels.params`), the step conversions included.
         self.params: KernelParams = pack(layout, options)
@@ -132,6 +144,10 @@ class DroneSim:
         #: The discrete action directions (only the hover row for continuous commands).
         self.dirs = np.ascontiguousarray(DIRECTIONS[: max(options.n_actions, 1)])
         self.shortest_min = 2.0 * self.geo.from_last[:c] / spec.speed_kmh * 60.0
+        if options.assignment == "lpt" and layout.allowed.all():
+            # EnvOptions.assignment: the stop's customers dealt out as the OR stage does
+            allowed = lpt_allowed(self.shortest_min + spec.handling_min, n)
+            self.layout = layout = replace(layout, allowed=allowed)
         self.t = 0
         self.pos = np.repeat(truck[None], n, axis=0)
         self.vel = np.zeros((n, 2))

@@ -160,6 +160,29 @@ class Obstacles:
         )
 
 
+def pushed_out(polygons: Sequence[np.ndarray], clearance_km: float) -> np.ndarray:
+    """Every polygon vertex moved ``clearance_km`` clear of both its edges, outwards along the
+    bisector of their outward normals (at most ``10 * clearance_km`` for a sharp spike).
+
+    These are the corners a flight with that clearance turns around: the segments between
+    them run ``clearance_km`` from the walls, where the exact corners are touched."""
+    out = []
+    for poly in polygons:
+        sign = 1.0 if _signed_area(poly) > 0 else -1.0  # counter-clockwise: normals (ey, -ex)
+        edge = np.roll(poly, -1, axis=0) - poly  # edge i runs from vertex i to vertex i + 1
+        normal = sign * np.column_stack([edge[:, 1], -edge[:, 0]])
+        normal /= np.maximum(np.hypot(normal[:, 0], normal[:, 1]), 1e-12)[:, None]
+        both = normal + np.roll(normal, 1, axis=0)  # the two edges meeting at each vertex
+        sq = np.maximum((both * both).sum(axis=1), 0.04)  # |n1 + n2|^2 = 4 cos^2(half angle)
+        out.append(poly + both * (2.0 * clearance_km / sq)[:, None])
+    return np.concatenate(out) if out else np.zeros((0, 2))
+
+
+def _signed_area(poly: np.ndarray) -> float:
+    x, y = poly[:, 0], poly[:, 1]
+    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+
+
 class Geodesics:
     """Exact obstacle-aware distances from arbitrary points to fixed targets.
 
@@ -169,12 +192,20 @@ class Geodesics:
         The prepared obstacles.
     targets
         ``(t, 2)`` target points (customers, truck), all outside obstacle interiors.
+    clearance_km
+        Paths turn around the corners pushed this far out (:func:`pushed_out`), so that they
+        keep this clearance from the walls; 0 (the default) gives the exact shortest paths,
+        which touch the corners.
     """
 
-    def __init__(self, obstacles: Obstacles, targets: np.ndarray) -> None:
+    def __init__(
+        self, obstacles: Obstacles, targets: np.ndarray, clearance_km: float = 0.0
+    ) -> None:
         self.obstacles = obstacles
         self.targets = np.asarray(targets, dtype=float).reshape(-1, 2)
         verts = obstacles.vertices
+        if clearance_km > 0.0:
+            verts = pushed_out(obstacles.polygons, clearance_km)
         if len(verts):
             inside = obstacles.contains(verts)
             verts = verts[~inside]

@@ -8,8 +8,8 @@ Local observation of drone ``i`` (:func:`local_size` floats, all roughly in ``[-
   ``g / (g + 1 km)`` of its geodesic length ``g``, battery margin after flying it;
 * the ``K`` nearest open customers by geodesic distance, 9 each: present, waypoint direction
   (2), straight-line unit direction (2), ``g / (g + 1)``, battery margin of going there and
-  back, current (decayed) reward / 10, fraction of other drones with a parcel that are
-  closer to it;
+  back, current (decayed) reward / 10, fraction of the other drones with a parcel that
+  may serve it and are closer to it;
 * the ``M`` nearest other airborne drones, 6 each: present, offset / 0.5 km (clipped, 2),
   ``d / (d + 0.2 km)``, relative velocity / speed (2);
 * ``n_rays`` obstacle range sensors in the compass directions, distance / ``ray_km``;

@@ -159,7 +159,7 @@ def _customers(
             rn = max(math.hypot(rx, ry), 1e-9)
             closer = 0
             for j in range(n):
-                closer += j != i and seekers[j] and g[j, k] < gk
+                closer += j != i and seekers[j] and allowed[j, k] and g[j, k] < gk
             b = SELF_TRUCK + PER_CUSTOMER * s
             out[r, b], out[r, b + 1], out[r, b + 2] = 1.0, w[i, k, 0], w[i, k, 1]
             out[r, b + 3], out[r, b + 4] = rx / rn, ry / rn
