@@ -3,13 +3,15 @@
 Importing torch and stable-baselines3 costs about two seconds, more than a short solve
 has: the hybrid planner under ``--time-limit 2`` would spend its whole budget loading.
 The actor is small (LayerNorm, two tanh layers, a linear head, the action mask or the
-Gaussian's log-std), so its weights are exported once next to the policy
+Gaussian's log-std; with the pointer head, the weighted sum of the observation's waypoint
+directions), so its weights are exported once next to the policy
 (``<name>.actor.npz``, written by :func:`export_actor` at the end of training and for every
 shipped policy) and evaluated here in float32, in the order torch does it. A discrete actor
 picks the arg-max of the masked logits; a continuous one flies the Gaussian mean clipped to
 ``[-1, 1]`` (as :class:`rl.agents.policy.SharedPolicy` does). ``tests/rl/agents/
 test_numpy_actor.py`` checks that it gives the torch policy's actions on recorded
-observations (equal for discrete, within 1e-5 for continuous).
+observations (equal for discrete, within 1e-5 for continuous; 1e-4 for the pointer head's
+normalised heading, where float32 rounding of nearly cancelling directions is magnified).
 """
 
 from __future__ import annotations
@@ -20,12 +22,17 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from rl.agents.files import read_sidecar, sidecar_options
+from rl.sim.observations import PER_CUSTOMER, SELF, TRUCK
 
 if TYPE_CHECKING:
     from rl.agents.policy import SharedPolicy
 
 #: Masked logits, as in :mod:`rl.agents.policy`.
 _NEG = np.float32(-1e8)
+#: The pointer head's heading ``h`` becomes ``h / sqrt(|h|^2 + s^2)``: unit length (to 2e-4)
+#: for a unit heading, and a smooth zero where the options' directions cancel (shared with
+#: :func:`rl.agents.policy.pointer_mean`).
+HEADING_SOFTNESS = 0.02
 _KEYS = ("ln_w", "ln_b", "w1", "b1", "w2", "b2", "wa", "ba")
 
 
@@ -47,6 +54,8 @@ class NumpyActor:
         self.local_dim = int(weights["local_dim"])
         self.n_actions = int(weights["n_actions"])
         self.use_mask = bool(weights["use_mask"])
+        #: Customer slots the pointer head reads (0: a plain linear head).
+        self.pointer_k = int(weights.get("pointer_k", 0))
         #: Continuous actors carry their Gaussian's log-std; discrete ones do not.
         self.continuous = "log_std" in weights
         self._std = np.exp(np.asarray(weights.get("log_std", 0.0), dtype=np.float32))
@@ -70,6 +79,8 @@ class NumpyActor:
         h = np.tanh(h @ w["w1"].T + w["b1"])
         h = np.tanh(h @ w["w2"].T + w["b2"])
         logits = h @ w["wa"].T + w["ba"]
+        if self.pointer_k:
+            return pointer_mean_np(logits, x, self.pointer_k)
         if self.use_mask and not self.continuous:
             mask = x[:, self.local_dim - self.n_actions : self.local_dim] > 0.5
             logits = np.where(mask, logits, _NEG)
@@ -82,6 +93,26 @@ class NumpyActor:
         if self.continuous:
             return gaussian_action(head, self._std, rng)
         return categorical_action(head, rng)
+
+
+def pointer_mean_np(head: np.ndarray, obs: np.ndarray, k: int) -> np.ndarray:
+    """:func:`rl.agents.policy.pointer_mean` in float32 numpy: the softmax of the option
+    scores (absent customer slots masked) weighting hover, the truck's and the customer
+    slots' waypoint directions, plus the residual; softly normalised and scaled by the weight
+    not on hover."""
+    b = len(obs)
+    slots = obs[:, SELF + TRUCK : SELF + TRUCK + PER_CUSTOMER * k].reshape(b, k, PER_CUSTOMER)
+    dirs = np.concatenate(
+        [np.zeros((b, 1, 2), np.float32), obs[:, None, SELF : SELF + 2], slots[:, :, 1:3]], axis=1
+    )
+    live = np.concatenate([np.ones((b, 2), bool), slots[:, :, 0] > 0.5], axis=1)
+    logits = np.where(live, head[:, : 2 + k], _NEG)
+    e = np.exp(logits - logits.max(axis=1, keepdims=True))
+    weights = e / e.sum(axis=1, keepdims=True)
+    heading = (weights[:, :, None] * dirs).sum(axis=1) + head[:, 2 + k :]
+    soft = np.float32(HEADING_SOFTNESS)
+    norm = np.sqrt((heading * heading).sum(axis=1, keepdims=True) + soft * soft)
+    return ((1.0 - weights[:, :1]) * heading / norm).astype(np.float32)
 
 
 def gaussian_action(
@@ -131,6 +162,7 @@ def export_actor(policy: SharedPolicy, policy_zip: str | Path) -> Path:
         "local_dim": np.int64(net.local_dim),
         "n_actions": np.int64(net.n_actions),
         "use_mask": np.bool_(net.use_mask),
+        "pointer_k": np.int64(net.k_customers if net.pointer else 0),
     }
     target = actor_file(policy_zip)
     np.savez(target, **out)

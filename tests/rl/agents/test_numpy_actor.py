@@ -33,9 +33,11 @@ def test_every_shipped_policy_has_its_exported_actor(name: str) -> None:
     assert actor_file(POLICY_DIR / f"{name}.zip").exists()
 
 
-def _same_actions(torch_policy: object, actor: NumpyActor, scenarios: tuple[str, ...]) -> int:
+def _same_actions(
+    torch_policy: object, actor: NumpyActor, scenarios: tuple[str, ...], atol: float = 1e-5
+) -> int:
     """Fly ``torch_policy`` on ``scenarios``, checking the actor's action at every step:
-    equal for discrete actions, within 1e-5 for continuous ones. Returns the decisions."""
+    equal for discrete actions, within ``atol`` for continuous ones. Returns the decisions."""
     decisions = 0
     for scenario in scenarios:
         env = rl.DroneStopEnv(scenario, options=actor.options, seed=1)
@@ -45,7 +47,7 @@ def _same_actions(torch_policy: object, actor: NumpyActor, scenarios: tuple[str,
             got = actor.act(obs)
             if actor.continuous:
                 assert got.shape == expected.shape == (len(obs), 2)
-                np.testing.assert_allclose(got, expected, rtol=0, atol=1e-5)
+                np.testing.assert_allclose(got, expected, rtol=0, atol=atol)
             else:
                 assert np.array_equal(got, expected)
             decisions += len(expected)
@@ -64,12 +66,15 @@ def test_numpy_actor_acts_like_the_torch_policy(name: str) -> None:
     assert _same_actions(torch_policy, actor, ("paper-s", "paper-m")) > 500
 
 
-def test_continuous_actor_export_matches_torch(tmp_path) -> None:  # type: ignore[no-untyped-def]
+@pytest.mark.parametrize("head", ["mlp", "pointer"])
+def test_continuous_actor_export_matches_torch(tmp_path, head: str) -> None:  # type: ignore[no-untyped-def]
     """A continuous policy (random weights, pushed off zero) exports its Gaussian mean and
-    log-std; the numpy actor's means and clipped actions follow torch's to 1e-5."""
+    log-std; the numpy actor's means and clipped actions follow torch's to 1e-5, for both
+    heads."""
     opt = EnvOptions(actions="continuous")
     venv = DroneVecEnv([PAPER_SCENARIOS["paper-s"]], opt, seed=0)
-    kwargs = {"local_dim": local_size(opt), "n_actions": 0}
+    kwargs = {"local_dim": local_size(opt), "n_actions": 0, "actor_head": head,
+              "k_customers": opt.k_customers}  # fmt: skip
     model = PPO(MappoPolicy, venv, n_steps=16, batch_size=16, policy_kwargs=kwargs, seed=0)
     pol = model.policy
     assert isinstance(pol, MappoPolicy)
@@ -83,12 +88,21 @@ def test_continuous_actor_export_matches_torch(tmp_path) -> None:  # type: ignor
     actor = load_actor(target)
     assert actor is not None and actor.continuous and actor.options == opt
     assert np.allclose(actor._std, np.exp(-1.2))
+    assert actor.pointer_k == (opt.k_customers if head == "pointer" else 0)
     obs = np.random.default_rng(0).normal(size=(64, actor.local_dim)).astype(np.float32)
+    obs[:, 13::9][:, : opt.k_customers] = obs[:, 13::9][:, : opt.k_customers] > 0  # presence
     with th.no_grad():
         means = pol.actor_logits(th.as_tensor(obs)).numpy()
     np.testing.assert_allclose(actor.logits(obs), means, rtol=0, atol=1e-5)
-    assert (np.abs(means) > 1).any()  # the clip is exercised
-    assert _same_actions(shared, actor, ("paper-s",)) > 200
+    if head == "mlp":
+        assert (np.abs(means) > 1).any()  # the clip is exercised
+    else:  # the pointer head flies at most full speed by construction
+        assert np.hypot(means[:, 0], means[:, 1]).max() <= 1.0 + 1e-6
+    # The pointer head normalises its heading: where random weights make the options'
+    # directions nearly cancel, float32 rounding (torch's and numpy's) is magnified up to
+    # 1 / HEADING_SOFTNESS = 50 times, so its commands agree to 1e-4 rather than 1e-5.
+    atol = 1e-5 if head == "mlp" else 1e-4
+    assert _same_actions(shared, actor, ("paper-s",), atol) > 200
 
 
 def test_export_round_trip(tmp_path) -> None:  # type: ignore[no-untyped-def]
