@@ -91,14 +91,21 @@ def run_eval(
     methods: tuple[str, ...] = EVAL_METHODS,
     matd3_policy: str | None = None,
     maddpg_policy: str | None = None,
+    assignment: str = "lpt",
 ) -> list[dict[str, object]]:
     """Evaluate the methods on ``scenario``: JSON-ready rows (:mod:`rl.evaluation.tables`).
 
     A learned method (``mappo``, ``ippo``, ``matd3``, ``maddpg``) gets a row when its policy
-    is given or shipped; ``scripted`` and ``random`` always do.
+    is given or shipped; ``scripted`` and ``random`` always do. Every row flies the same
+    task: ``assignment`` (:attr:`rl.sim.config.EnvOptions.assignment`; ``"lpt"``, the
+    planner's setting, by default, ``"free"`` for the paper's Table 2), the other options
+    being the policy's own.
     """
     from rl.agents.scripted import Controller, RandomController, ScriptedController
     from rl.evaluation.tables import EVAL_SEED, evaluate_controller
+    from rl.sim.config import EnvOptions
+
+    task = EnvOptions(assignment=assignment)  # type: ignore[arg-type]  # validates it
 
     if scenario not in PAPER_SCENARIOS:
         raise InputError(
@@ -111,12 +118,13 @@ def run_eval(
     rows = []
     for method in methods:
         ctl: Controller
-        options = None
+        options = task
         if method in given:
             found = _controller(method, scenario, given[method])
             if found is None:
                 continue
-            ctl, options = found
+            ctl, own = found
+            options = dataclasses.replace(own, assignment=task.assignment)
         elif method == "scripted":
             ctl = ScriptedController()
         else:
@@ -178,7 +186,8 @@ def reward_overrides(items: list[str]) -> dict[str, float]:
 
 def _train_ppo(algo: str, scenario: str, timesteps: int, seed: int, out: str, resume: bool,
                progress: bool, device: str, tuning: dict[str, Any] | None = None,
-               reward: dict[str, float] | None = None) -> None:  # fmt: skip
+               reward: dict[str, float] | None = None, assignment: str = "free",
+               clearance_km: float = 0.0) -> None:  # fmt: skip
     """``planner train --algo mappo|ippo``: the PPO path (``tuning``: learning rate,
     imitation warm start and critic warm-up; ``reward``: RewardConfig overrides)."""
     from rl.sim.config import EnvOptions, RewardConfig
@@ -194,8 +203,10 @@ def _train_ppo(algo: str, scenario: str, timesteps: int, seed: int, out: str, re
     elif device != "cpu":
         raise InputError("this PPO path trains on the CPU only", field="device", id=device)
     extra.update({k: v for k, v in (tuning or {}).items() if v is not None})
-    if reward:
-        extra["options"] = EnvOptions(reward=RewardConfig(**reward))
+    if reward or assignment != "free" or clearance_km:
+        extra["options"] = EnvOptions(reward=RewardConfig(**(reward or {})),
+                                      assignment=assignment,  # type: ignore[arg-type]
+                                      clearance_km=clearance_km)  # fmt: skip
     cfg = TrainConfig(scenario=scenario, timesteps=timesteps, seed=seed, out=out,
                       critic=PPO_CRITIC[algo], resume=resume, progress_bar=progress,
                       **extra)  # fmt: skip
@@ -256,12 +267,25 @@ def register(app: typer.Typer) -> None:
         critic_warmup: Annotated[
             int | None, typer.Option(help="agent-steps training the critic alone (mappo, ippo)")
         ] = None,
+        actor: Annotated[
+            str | None,
+            typer.Option(help="continuous actor head: pointer (default) | mlp (mappo, ippo)"),
+        ] = None,
         reward: Annotated[
             list[str] | None,
             typer.Option(
                 metavar="KEY=VALUE", help="a RewardConfig weight (repeatable; mappo, ippo)"
             ),
         ] = None,
+        imitation_rounds: Annotated[
+            int | None, typer.Option(help="imitation rounds, DAgger after the first (mappo, ippo)")
+        ] = None,
+        assignment: Annotated[
+            str, typer.Option(help="free (paper) | lpt: drones serve their LPT customers")
+        ] = "free",
+        clearance_km: Annotated[
+            float, typer.Option(help="clearance of the waypoint paths from walls, km (mappo, ippo)")
+        ] = 0.0,
     ) -> None:
         """Train a shared drone policy: MAPPO / IPPO (SB3 PPO) or MATD3 / MADDPG (TorchRL)."""
         name = resolve_algo(algo, critic)
@@ -270,12 +294,14 @@ def register(app: typer.Typer) -> None:
         run_dir = out if out is not None else ("runs/ppo" if name in PPO_CRITIC else f"runs/{name}")
         weights = reward_overrides(reward or [])
         tuning = {"learning_rate": learning_rate, "imitation_steps": imitation_steps,
-                  "critic_warmup": critic_warmup}  # fmt: skip
+                  "critic_warmup": critic_warmup, "actor": actor,
+                  "imitation_rounds": imitation_rounds}  # fmt: skip
         if name in PPO_CRITIC:
             _train_ppo(name, scenario, timesteps, seed, run_dir, resume, progress, device,
-                       tuning, weights)  # fmt: skip
+                       tuning, weights, assignment, clearance_km)  # fmt: skip
             return
-        if weights or any(v is not None for v in tuning.values()):
+        if (weights or assignment != "free" or clearance_km
+                or any(v is not None for v in tuning.values())):  # fmt: skip
             raise InputError("PPO settings only (mappo, ippo)", field="algo", id=name)
         _train_offpolicy(name, scenario, timesteps, seed, run_dir, resume, progress, device)
 
@@ -292,12 +318,16 @@ def register(app: typer.Typer) -> None:
         ] = None,
         out: Annotated[str | None, typer.Option(help="write a Markdown table here")] = None,
         seed: Annotated[int | None, typer.Option(help="first episode seed")] = None,
+        assignment: Annotated[
+            str, typer.Option(help="lpt (drones fly their LPT customers) | free (paper)")
+        ] = "lpt",
     ) -> None:
         """Table 2 style evaluation: MAPPO, IPPO, MATD3, MADDPG, scripted and random."""
         from rl.evaluation.tables import EvalRow, markdown_table
 
         rows = run_eval(scenario, episodes, policy, ippo_policy, seed,
-                        matd3_policy=matd3_policy, maddpg_policy=maddpg_policy)  # fmt: skip
+                        matd3_policy=matd3_policy, maddpg_policy=maddpg_policy,
+                        assignment=assignment)  # fmt: skip
         table = markdown_table([EvalRow(**{k: (float("nan") if v is None else v)
                                            for k, v in r.items()}) for r in rows])  # type: ignore[arg-type]  # fmt: skip
         if out:

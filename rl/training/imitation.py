@@ -6,87 +6,98 @@ cost, a small signal next to the value noise. After 3 M agent-steps on ``mixed``
 deterministic commands still flew 1.48x (paper-s) and 1.55x (paper-m) the shortest paths,
 44 % of its flying commands below 0.9 of full speed (2026-12-15, 20 episodes each).
 
-So, when ``TrainConfig.imitation_steps`` is set, :func:`warm_start` flies a teacher
-(:func:`nearest_commands`: full speed along the geodesic waypoint direction to the nearest
-open customer no other parcel-carrying drone is closer to, else home) on the training
-scenarios, records ``(local observation, command)`` of every drone that can move, and
-regresses the actor's Gaussian mean on the commands (behaviour cloning, MSE). Its target
-is readable from the drone's own observation, so the copy can be exact; the scripted
-controller's LPT queues are a global plan the actor cannot see (cloning them averaged
-between customers: 1.34x / 1.42x). PPO then starts from the cloned actor with a small
-log-std (:data:`WARM_LOG_STD`); its first ``critic_warmup`` agent-steps train the critic
-only (the actor is frozen), so that the first policy updates see a value function instead
-of noise. The teacher alone, 10 episodes each, flew 1.025x / 1.067x / 1.054x on
-paper-s/m/l with 0.1 / 0.9 / 4.0 collisions per episode.
+So, when ``TrainConfig.imitation_steps`` is set, :func:`warm_start` flies the teacher of
+:mod:`rl.training.teacher` (Smith's rule over the customers the drone may serve, full speed
+along the shortest path, small turns to keep clear of other drones) on the training
+scenarios and records ``(local observation, command, option)`` of every drone that can move.
+The actor then learns the teacher's option by cross-entropy and its command by MSE
+(:func:`clone_actor`; a linear head regresses the command only). Every decision of the
+teacher can be read off the drone's own observation, so the copy can be exact; the scripted
+controller's LPT queues under ``assignment="free"`` are a global plan the actor cannot see
+(cloning them averaged between customers: 1.34x / 1.42x). Further rounds (DAgger,
+``TrainConfig.imitation_rounds``) let the clone fly and the teacher label the states it
+reaches. PPO then starts from the cloned actor with a small log-std (:data:`WARM_LOG_STD`);
+its first ``critic_warmup`` agent-steps train the critic only (the actor is frozen), so that
+the first policy updates see a value function instead of noise.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 import torch as th
 
-from rl.agents.policy import MappoPolicy
+from rl.agents.policy import MappoPolicy, option_scores
 from rl.sim.config import EnvOptions, Scenario
-from rl.sim.drone_sim import FLYING, READY, DroneSim
+from rl.sim.drone_sim import DroneSim
 from rl.sim.observations import local_obs
 from rl.sim.world import make_layout
+from rl.training.teacher import option_labels, teacher_commands, teacher_targets
 
 #: The Gaussian's log-std after imitation (std 0.2 of a unit command).
 WARM_LOG_STD = float(np.log(0.2))
 
 
-def nearest_commands(sim: DroneSim) -> np.ndarray:
-    """The teacher's ``(n, 2)`` commands: full speed along the geodesic waypoint direction to
-    the nearest open customer it may serve while carrying a parcel, else to the truck.
+@dataclass(frozen=True)
+class Demos:
+    """Demonstrations: local observations, the teacher's commands and option labels."""
 
-    Unlike the scripted controller's LPT queues, this target can be read off the drone's own
-    observation (its nearest open customers and the truck, each with its waypoint direction),
-    so the actor can copy it exactly instead of averaging between customers it cannot tell
-    apart (regressing on the LPT targets left the clone flying 1.3-1.4x the shortest paths).
-    """
-    c = sim.c
-    cmd = np.zeros((sim.n, 2))
-    movable = (sim.status == READY) | (sim.status == FLYING)
-    open_ = sim.layout.allowed & ~sim.served[None, :]
-    rivals = movable & sim.carrying  # drones with a parcel that could take a customer
-    for i in np.nonzero(movable)[0]:
-        target = c
-        if sim.carrying[i] and open_[i].any():
-            dist = np.where(open_[i], sim.G[i, :c], np.inf)
-            others = np.delete(np.nonzero(rivals)[0], np.nonzero(np.nonzero(rivals)[0] == i)[0])
-            # a customer another parcel-carrying drone is closer to is left to that drone
-            taken = (sim.G[others, :c] < dist[None, :]).any(axis=0) if len(others) else False
-            free = np.where(taken, np.inf, dist)
-            target = int(np.argmin(free if np.isfinite(free).any() else dist))
-        cmd[i] = sim.W[i, target]
-    return cmd
+    obs: np.ndarray  # (B, local_size) float32
+    commands: np.ndarray  # (B, 2) float32
+    labels: np.ndarray  # (B,) int64, -1 where no option flies the teacher's target
+
+    def __len__(self) -> int:
+        return len(self.obs)
+
+    def __add__(self, other: Demos) -> Demos:
+        return Demos(np.concatenate([self.obs, other.obs]),
+                     np.concatenate([self.commands, other.commands]),
+                     np.concatenate([self.labels, other.labels]))  # fmt: skip
 
 
 def teacher_demos(
-    scenarios: Sequence[Scenario], options: EnvOptions, steps: int, seed: int
-) -> tuple[np.ndarray, np.ndarray]:
-    """``(obs, commands)`` of at least ``steps`` drone-steps flown by the teacher
-    (:func:`nearest_commands`), cycling over ``scenarios`` (one seeded episode each in turn)."""
+    scenarios: Sequence[Scenario],
+    options: EnvOptions,
+    steps: int,
+    seed: int,
+    student: MappoPolicy | None = None,
+) -> Demos:
+    """At least ``steps`` drone-steps of every drone that can move, labelled by the teacher,
+    cycling over ``scenarios`` (one seeded episode each in turn).
+
+    The teacher flies the episodes; with ``student`` the student's deterministic commands fly
+    them instead and the teacher only labels the states it reaches (DAgger, Ross et al.
+    2011: the states a clone's small errors lead to are the ones it must learn to recover
+    from).
+    """
     rng = np.random.default_rng(seed)
     obs: list[np.ndarray] = []
     act: list[np.ndarray] = []
+    lab: list[np.ndarray] = []
     count, episode = 0, 0
     while count < steps:
         scenario = scenarios[episode % len(scenarios)]
         sim = DroneSim(make_layout(scenario, rng, options), options)
         while True:
-            a = nearest_commands(sim).astype(np.float32)
-            movable = (sim.status == READY) | (sim.status == FLYING)
-            obs.append(local_obs(sim)[movable])
+            target = teacher_targets(sim)
+            a = teacher_commands(sim, target).astype(np.float32)
+            movable = target >= 0
+            seen = local_obs(sim)
+            obs.append(seen[movable])
             act.append(a[movable])
+            lab.append(option_labels(sim, target)[movable])
             count += int(movable.sum())
+            if student is not None:
+                with th.no_grad():
+                    x = th.as_tensor(seen, device=student.device)
+                    a = np.clip(student.actor_logits(x).cpu().numpy(), -1.0, 1.0)
             _, terminated, truncated = sim.step(a)
             if terminated or truncated:
                 break
         episode += 1
-    return np.concatenate(obs), np.concatenate(act)
+    return Demos(np.concatenate(obs), np.concatenate(act), np.concatenate(lab))
 
 
 def actor_parameters(policy: MappoPolicy) -> list[th.nn.Parameter]:
@@ -98,28 +109,31 @@ def actor_parameters(policy: MappoPolicy) -> list[th.nn.Parameter]:
 
 def clone_actor(
     policy: MappoPolicy,
-    obs: np.ndarray,
-    commands: np.ndarray,
+    demos: Demos,
     epochs: int = 20,
     batch_size: int = 1024,
     learning_rate: float = 1e-3,
     seed: int = 0,
 ) -> float:
-    """Regress the actor's Gaussian mean on ``commands`` (MSE); the final epoch's mean loss.
+    """Fit the actor to ``demos``; the final epoch's mean loss.
 
-    Only the actor's MLP and mean head are trained (the log-std and the critic are left).
+    The Gaussian mean is regressed on the commands (MSE); a pointer head
+    (:mod:`rl.agents.policy`) also learns the teacher's option by cross-entropy on its option
+    scores (rows with a label). Only the actor's MLP and head are trained (the log-std and
+    the critic are left).
     """
     mlp = policy.mlp_extractor.policy_net  # type: ignore[union-attr]
     params = [*mlp.parameters(), *policy.action_net.parameters()]
     opt = th.optim.Adam(params, lr=learning_rate)
-    x = th.as_tensor(obs, device=policy.device)
-    y = th.as_tensor(commands, device=policy.device)
+    x = th.as_tensor(demos.obs, device=policy.device)
+    y = th.as_tensor(demos.commands, device=policy.device)
+    label = th.as_tensor(demos.labels, device=policy.device)
     gen = th.Generator().manual_seed(seed)
     loss_sum, batches = 0.0, 0
     for _ in range(epochs):
         loss_sum, batches = 0.0, 0
         for idx in th.randperm(len(x), generator=gen).split(batch_size):
-            loss = th.nn.functional.mse_loss(policy.actor_logits(x[idx]), y[idx])
+            loss = _clone_loss(policy, x[idx], y[idx], label[idx])
             opt.zero_grad()
             loss.backward()  # type: ignore[no-untyped-call]
             opt.step()
@@ -127,13 +141,38 @@ def clone_actor(
     return loss_sum / max(batches, 1)
 
 
+def _clone_loss(policy: MappoPolicy, x: th.Tensor, y: th.Tensor, label: th.Tensor) -> th.Tensor:
+    mean = policy.actor_logits(x)
+    mse = th.nn.functional.mse_loss(mean, y)
+    if not policy.pointer:
+        return mse
+    k = policy.k_customers
+    scores = option_scores(policy.action_net(policy.mlp_extractor.forward_actor(x)), x, k)
+    known = label >= 0
+    if not bool(known.any()):
+        return mse
+    return th.nn.functional.cross_entropy(scores[known], label[known]) + mse
+
+
 def warm_start(
-    policy: MappoPolicy, scenarios: Sequence[Scenario], options: EnvOptions, steps: int, seed: int
+    policy: MappoPolicy,
+    scenarios: Sequence[Scenario],
+    options: EnvOptions,
+    steps: int,
+    seed: int,
+    rounds: int = 1,
 ) -> float:
-    """Clone the scripted controller into ``policy``'s actor from ``steps`` demo drone-steps;
-    returns the final imitation loss."""
-    obs, commands = teacher_demos(scenarios, options, steps, seed)
-    loss = clone_actor(policy, obs, commands, seed=seed)
+    """Clone the teacher into ``policy``'s actor; returns the final imitation loss.
+
+    Round one clones ``steps`` drone-steps the teacher flew; each further round adds
+    ``steps`` drone-steps the clone flew and the teacher labelled (DAgger) and fits the
+    actor on everything gathered so far.
+    """
+    demos = teacher_demos(scenarios, options, steps, seed)
+    loss = clone_actor(policy, demos, seed=seed)
+    for r in range(1, rounds):
+        demos = demos + teacher_demos(scenarios, options, steps, seed + r, student=policy)
+        loss = clone_actor(policy, demos, epochs=10, seed=seed + r)
     with th.no_grad():  # explore around the copied commands, not 0.37 off them
         policy.log_std.fill_(WARM_LOG_STD)
     return loss

@@ -33,7 +33,7 @@ from stable_baselines3.common.vec_env import VecNormalize
 
 from planner.model.errors import InputError
 from rl.agents.numpy_actor import export_actor
-from rl.agents.policy import MappoPolicy, SharedPolicy
+from rl.agents.policy import ACTOR_HEADS, MappoPolicy, SharedPolicy
 from rl.agents.scripted import PolicyController
 from rl.envs.vec_env import DroneVecEnv
 from rl.evaluation.tables import evaluate_controller
@@ -90,8 +90,16 @@ class TrainConfig:
     #: Drone-steps of scripted demonstrations the actor imitates before PPO starts (0: none;
     #: continuous actions only; see :mod:`rl.training.imitation`).
     imitation_steps: int = 0
+    #: Imitation rounds: 1 clones the teacher's own flights; each further round adds as many
+    #: drone-steps flown by the clone and labelled by the teacher (DAgger).
+    imitation_rounds: int = 1
     #: Agent-steps at the start of PPO during which only the critic is trained.
     critic_warmup: int = 0
+    #: The continuous actor's head: ``"pointer"`` (weights over the observation's waypoint
+    #: directions) or ``"mlp"`` (a linear head); see :mod:`rl.agents.policy`.
+    actor: str = "pointer"
+    #: Width of the actor's two hidden layers (the critic's are 128).
+    actor_hidden: int = 64
     eval_every: int = 100_000
     eval_episodes: int = 20
     final_eval_episodes: int = 100
@@ -115,6 +123,10 @@ class TrainConfig:
             if f.name in _SPELLED or value == getattr(default, f.name):
                 continue
             base += f" --{f.name.replace('_', '-')} {value}"
+        if self.options.assignment != EnvOptions().assignment:
+            base += f" --assignment {self.options.assignment}"
+        if self.options.clearance_km != EnvOptions().clearance_km:
+            base += f" --clearance-km {self.options.clearance_km}"
         default_reward = RewardConfig()
         for f in fields(self.options.reward):
             value = getattr(self.options.reward, f.name)
@@ -246,6 +258,10 @@ def _options_dict(opt: EnvOptions) -> dict[str, Any]:
 def _check(cfg: TrainConfig) -> None:
     if cfg.critic not in ("central", "local"):
         raise InputError("must be 'central' or 'local'", field="critic", id=cfg.critic)
+    if cfg.actor not in ACTOR_HEADS:
+        raise InputError(f"must be one of {', '.join(ACTOR_HEADS)}", field="actor", id=cfg.actor)
+    if cfg.imitation_rounds < 1:
+        raise InputError("must be >= 1", field="imitation_rounds", id=str(cfg.imitation_rounds))
     if cfg.timesteps <= 0:
         raise InputError("must be > 0", field="timesteps", id=str(cfg.timesteps))
     if cfg.imitation_steps and not cfg.options.continuous:
@@ -273,6 +289,9 @@ def _new_model(cfg: TrainConfig, env: VecNormalize, out: Path) -> PPO:
             "n_actions": cfg.options.n_actions,
             "critic": cfg.critic,
             "use_mask": cfg.options.action_mask,
+            "actor_head": cfg.actor if cfg.options.continuous else "mlp",
+            "k_customers": cfg.options.k_customers,
+            "hidden": cfg.actor_hidden,
             "optimizer_kwargs": {"eps": 1e-5},
         },
         tensorboard_log=str(out / "tb") if cfg.tensorboard else None,
@@ -286,8 +305,11 @@ def _warm_start(model: PPO, cfg: TrainConfig, copies: list[Scenario], history: H
     """Imitation before PPO and the critic-only start (both off by default)."""
     assert isinstance(model.policy, MappoPolicy)
     if cfg.imitation_steps:
-        loss = warm_start(model.policy, copies, cfg.options, cfg.imitation_steps, cfg.seed)
-        history["imitation"] = [{"steps": cfg.imitation_steps, "mse": loss}]
+        loss = warm_start(model.policy, copies, cfg.options, cfg.imitation_steps, cfg.seed,
+                          rounds=cfg.imitation_rounds)  # fmt: skip
+        history["imitation"] = [
+            {"steps": cfg.imitation_steps, "rounds": cfg.imitation_rounds, "loss": loss}
+        ]
     if cfg.critic_warmup:
         freeze_actor(model.policy, True)
 

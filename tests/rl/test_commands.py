@@ -112,3 +112,36 @@ def test_reward_overrides_reach_the_config_and_its_command() -> None:
     assert "--reward step_cost=0.05" in cmd and "--reward collision=2.0" in cmd
     assert "--imitation-steps 100" in cmd
     assert "--reward" not in TrainConfig().command()
+
+
+def test_train_and_rl_eval_reject_bad_assignment_actor_and_rounds() -> None:
+    cases = (
+        (["train", "--timesteps", "10", "--assignment", "auction"], "assignment"),
+        (["train", "--timesteps", "10", "--actor", "lstm"], "actor"),
+        (["train", "--timesteps", "10", "--imitation-rounds", "0"], "imitation_rounds"),
+        (["train", "--timesteps", "10", "--algo", "maddpg", "--assignment", "lpt"], "algo"),
+        (["rl-eval", "--assignment", "auction"], "assignment"),
+    )
+    for args, name in cases:
+        res = CliRunner().invoke(_app(), args)
+        assert isinstance(res.exception, InputError) and res.exception.field == name, args
+
+
+def test_the_assignment_and_dagger_settings_reach_the_command() -> None:
+    from rl.sim.config import EnvOptions
+    from rl.training.train import TrainConfig
+
+    cfg = TrainConfig(options=EnvOptions(assignment="lpt"), imitation_rounds=3, actor="mlp")
+    cmd = cfg.command()
+    assert "--assignment lpt" in cmd and "--imitation-rounds 3" in cmd and "--actor mlp" in cmd
+    assert "--assignment" not in TrainConfig().command()
+
+
+def test_rl_eval_flies_every_row_under_the_asked_assignment() -> None:
+    from rl.commands import run_eval
+
+    free = run_eval("paper-m", 2, methods=("scripted", "random"), assignment="free")
+    lpt = run_eval("paper-m", 2, methods=("scripted", "random"), assignment="lpt")
+    # random drones deliver others' customers by chance only when any drone may serve any
+    assert free[1]["delivered_pct"] > lpt[1]["delivered_pct"]
+    assert free[0]["delivered_pct"] == lpt[0]["delivered_pct"] == 100.0
