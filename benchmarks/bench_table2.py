@@ -57,7 +57,8 @@ FIG4_SIZES = ("paper-s", "paper-m")
 PPO_PINNED = {"n_steps": 128, "batch_size": 1024, "n_epochs": 5, "learning_rate": 5e-4,
               "ent_coef": 0.0, "gamma": 0.99, "gae_lambda": 0.95, "clip_range": 0.2,
               "vf_coef": 0.5, "max_grad_norm": 1.0, "imitation_steps": 0,
-              "critic_warmup": 0}  # fmt: skip
+              "critic_warmup": 0, "actor": "mlp", "actor_hidden": 64,
+              "imitation_rounds": 1}  # fmt: skip
 OFF_PINNED = {"copies_factor": 4, "buffer_size": 50_000, "batch_size": 128,
               "updates_per_step": 1, "learning_starts": 5_000, "actor_lr": 3e-4,
               "critic_lr": 1e-3, "gamma": 0.99, "tau": 0.005, "hidden": 64,

@@ -304,11 +304,17 @@ def _new_model(cfg: TrainConfig, env: VecNormalize, out: Path) -> PPO:
 def _warm_start(model: PPO, cfg: TrainConfig, copies: list[Scenario], history: History) -> None:
     """Imitation before PPO and the critic-only start (both off by default)."""
     assert isinstance(model.policy, MappoPolicy)
+    start = time.perf_counter()
     if cfg.imitation_steps:
         loss = warm_start(model.policy, copies, cfg.options, cfg.imitation_steps, cfg.seed,
                           rounds=cfg.imitation_rounds)  # fmt: skip
         history["imitation"] = [
-            {"steps": cfg.imitation_steps, "rounds": cfg.imitation_rounds, "loss": loss}
+            {
+                "steps": cfg.imitation_steps,
+                "rounds": cfg.imitation_rounds,
+                "loss": loss,
+                "wall_s": round(time.perf_counter() - start, 1),
+            }
         ]
     if cfg.critic_warmup:
         freeze_actor(model.policy, True)
@@ -386,8 +392,10 @@ def train(config: TrainConfig) -> TrainResult:
     else:
         env = VecNormalize(venv, norm_obs=False, norm_reward=True, gamma=cfg.gamma)
         model = _new_model(cfg, env, out)
-        history, prior_wall, commands = new_history(), 0.0, []
+        history, commands = new_history(), []
+        start = time.perf_counter()
         _warm_start(model, cfg, copies, history)
+        prior_wall = time.perf_counter() - start  # the imitation counts in the wall time
     session_s, interrupted = _learn(model, cfg, out, history)
     wall = prior_wall + session_s
     save_checkpoint(model, out, wall)

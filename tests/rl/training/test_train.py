@@ -126,3 +126,23 @@ def test_bad_config_raises_input_error(tmp_path: Path) -> None:
         train(_cfg(tmp_path, 10, critic="global"))
     with pytest.raises(InputError):
         train(_cfg(tmp_path / "none", 10, resume=True))
+
+
+def test_imitation_then_ppo_counts_the_imitation_in_the_wall_time(tmp_path: Path) -> None:
+    """The shipped recipe in small: DAgger rounds, a pointer head, LPT assignment and a
+    clearance, then PPO; the sidecar records the options and the command spells them."""
+    from rl.sim.config import EnvOptions
+
+    opt = EnvOptions(assignment="lpt", clearance_km=0.001)
+    cfg = _cfg(tmp_path / "im", 256, n_steps=16, batch_size=256, eval_every=0,
+               checkpoint_every=0, final_eval_episodes=0, imitation_steps=300,
+               imitation_rounds=2, options=opt)  # fmt: skip
+    res = train(cfg)
+    meta = json.loads((tmp_path / "im" / "policy.json").read_text())
+    curve = json.loads((tmp_path / "im" / "curve.json").read_text())
+    (imitation,) = curve["imitation"]
+    assert imitation["rounds"] == 2 and imitation["wall_s"] > 0
+    assert res.wall_s >= imitation["wall_s"] and meta["wall_s"] >= imitation["wall_s"]
+    assert meta["options"]["assignment"] == "lpt" and meta["options"]["clearance_km"] == 0.001
+    assert "--imitation-rounds 2 --assignment lpt --clearance-km 0.001" in meta["command"]
+    assert load_policy(tmp_path / "im" / "policy.zip").policy.pointer
