@@ -219,14 +219,18 @@ def _train_ppo(algo: str, scenario: str, timesteps: int, seed: int, out: str, re
 
 
 def _train_offpolicy(algo: str, scenario: str, timesteps: int, seed: int, out: str,
-                     resume: bool, progress: bool, device: str) -> None:  # fmt: skip
+                     resume: bool, progress: bool, device: str, assignment: str = "free",
+                     clearance_km: float = 0.0) -> None:  # fmt: skip
     """``planner train --algo matd3|maddpg``: the TorchRL path."""
     from rl.offpolicy.config import OffPolicyConfig
     from rl.offpolicy.train import train_offpolicy
+    from rl.sim.config import EnvOptions
 
+    options = EnvOptions(actions="continuous", assignment=assignment,  # type: ignore[arg-type]
+                         clearance_km=clearance_km)  # fmt: skip
     cfg = OffPolicyConfig(algo=algo, scenario=scenario, timesteps=timesteps, seed=seed,  # type: ignore[arg-type]
                           out=out, resume=resume, progress_bar=progress,
-                          device=device)  # type: ignore[arg-type]  # fmt: skip
+                          device=device, options=options)  # type: ignore[arg-type]  # fmt: skip
     res = train_offpolicy(cfg)
     state = "interrupted, checkpoint saved" if res.interrupted else "done"
     typer.echo(f"{state}: {res.timesteps} agent-steps in {res.wall_s:.0f} s "
@@ -284,7 +288,7 @@ def register(app: typer.Typer) -> None:
             str, typer.Option(help="free (paper) | lpt: drones serve their LPT customers")
         ] = "free",
         clearance_km: Annotated[
-            float, typer.Option(help="clearance of the waypoint paths from walls, km (mappo, ippo)")
+            float, typer.Option(help="clearance of the waypoint paths from the walls (km)")
         ] = 0.0,
     ) -> None:
         """Train a shared drone policy: MAPPO / IPPO (SB3 PPO) or MATD3 / MADDPG (TorchRL)."""
@@ -300,10 +304,10 @@ def register(app: typer.Typer) -> None:
             _train_ppo(name, scenario, timesteps, seed, run_dir, resume, progress, device,
                        tuning, weights, assignment, clearance_km)  # fmt: skip
             return
-        if (weights or assignment != "free" or clearance_km
-                or any(v is not None for v in tuning.values())):  # fmt: skip
+        if weights or any(v is not None for v in tuning.values()):
             raise InputError("PPO settings only (mappo, ippo)", field="algo", id=name)
-        _train_offpolicy(name, scenario, timesteps, seed, run_dir, resume, progress, device)
+        _train_offpolicy(name, scenario, timesteps, seed, run_dir, resume, progress, device,
+                         assignment, clearance_km)  # fmt: skip
 
     @app.command("rl-eval")
     def rl_eval_cmd(

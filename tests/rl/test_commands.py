@@ -119,7 +119,8 @@ def test_train_and_rl_eval_reject_bad_assignment_actor_and_rounds() -> None:
         (["train", "--timesteps", "10", "--assignment", "auction"], "assignment"),
         (["train", "--timesteps", "10", "--actor", "lstm"], "actor"),
         (["train", "--timesteps", "10", "--imitation-rounds", "0"], "imitation_rounds"),
-        (["train", "--timesteps", "10", "--algo", "maddpg", "--assignment", "lpt"], "algo"),
+        (["train", "--timesteps", "10", "--algo", "maddpg", "--imitation-rounds", "2"], "algo"),
+        (["train", "--timesteps", "10", "--algo", "maddpg", "--clearance-km", "9"], "clearance_km"),
         (["rl-eval", "--assignment", "auction"], "assignment"),
     )
     for args, name in cases:
@@ -145,3 +146,13 @@ def test_rl_eval_flies_every_row_under_the_asked_assignment() -> None:
     # random drones deliver others' customers by chance only when any drone may serve any
     assert free[1]["delivered_pct"] > lpt[1]["delivered_pct"]
     assert free[0]["delivered_pct"] == lpt[0]["delivered_pct"] == 100.0
+
+
+def test_the_offpolicy_command_spells_the_task() -> None:
+    from rl.offpolicy.config import OffPolicyConfig
+    from rl.sim.config import EnvOptions
+
+    opt = EnvOptions(actions="continuous", assignment="lpt", clearance_km=0.001)
+    cmd = OffPolicyConfig(algo="matd3", options=opt).command()
+    assert cmd.endswith("--assignment lpt --clearance-km 0.001")
+    assert "--assignment" not in OffPolicyConfig(algo="matd3").command()
