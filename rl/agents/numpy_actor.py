@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from rl.agents.files import read_sidecar, sidecar_options
-from rl.sim.observations import PER_CUSTOMER, SELF, TRUCK
+from rl.sim.observations import CARRYING, PER_CUSTOMER, SELF, TRUCK
 
 if TYPE_CHECKING:
     from rl.agents.policy import SharedPolicy
@@ -97,15 +97,16 @@ class NumpyActor:
 
 def pointer_mean_np(head: np.ndarray, obs: np.ndarray, k: int) -> np.ndarray:
     """:func:`rl.agents.policy.pointer_mean` in float32 numpy: the softmax of the option
-    scores (absent customer slots masked) weighting hover, the truck's and the customer
-    slots' waypoint directions, plus the residual; softly normalised and scaled by the weight
-    not on hover."""
+    scores (customer slots masked where absent or while not carrying) weighting hover, the
+    truck's and the customer slots' waypoint directions, plus the residual; softly
+    normalised and scaled by the weight not on hover."""
     b = len(obs)
     slots = obs[:, SELF + TRUCK : SELF + TRUCK + PER_CUSTOMER * k].reshape(b, k, PER_CUSTOMER)
     dirs = np.concatenate(
         [np.zeros((b, 1, 2), np.float32), obs[:, None, SELF : SELF + 2], slots[:, :, 1:3]], axis=1
     )
-    live = np.concatenate([np.ones((b, 2), bool), slots[:, :, 0] > 0.5], axis=1)
+    carrying = obs[:, CARRYING : CARRYING + 1] > 0.5
+    live = np.concatenate([np.ones((b, 2), bool), (slots[:, :, 0] > 0.5) & carrying], axis=1)
     logits = np.where(live, head[:, : 2 + k], _NEG)
     e = np.exp(logits - logits.max(axis=1, keepdims=True))
     weights = e / e.sum(axis=1, keepdims=True)

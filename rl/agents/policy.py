@@ -20,16 +20,17 @@ The Gaussian's mean comes from one of two heads (``actor_head``):
 
 * ``"pointer"`` (the default of :class:`rl.training.train.TrainConfig`): the head scores
   ``2 + K`` options -- hover, the truck, each of the ``K`` customer slots of the observation
-  (absent slots masked) -- and the heading is the softmax-weighted sum of their **waypoint
-  directions** (hover: zero; the others: the unit direction of the first waypoint of the
-  obstacle-aware shortest path, which the observation carries), plus a learned residual
-  velocity of two more outputs; the mean flies that heading at full speed times the weight
-  not on hover. A confident policy therefore flies the exact shortest path at full speed,
-  and the residual is what it can learn to steer clear of other drones with. A
-  plain linear head has to reproduce a unit vector picked out of its input by regression,
-  and never does it exactly: the mean comes out short or bent (MAPPO from scratch flew
-  1.48x the shortest paths; with imitation 1.11-1.18x). This is the attention over
-  candidate targets of pointer networks (Vinyals et al. 2015), on the observation's slots.
+  (absent slots masked, and every slot while the drone carries no parcel) -- and the
+  heading is the softmax-weighted sum of their **waypoint directions** (hover: zero; the
+  others: the unit direction of the first waypoint of the obstacle-aware shortest path,
+  which the observation carries), plus a learned residual velocity of two more outputs;
+  the mean flies that heading at full speed times the weight not on hover. A confident
+  policy therefore flies the exact shortest path at full speed, and the residual is what
+  it can learn to steer clear of other drones with. A plain linear head has to reproduce a
+  unit vector picked out of its input by regression, and never does it exactly: the mean
+  comes out short or bent (MAPPO from scratch flew 1.48x the shortest paths; with imitation
+  1.11-1.18x). This is the attention over candidate targets of pointer networks (Vinyals
+  et al. 2015), on the observation's slots.
 * ``"mlp"``: a linear layer on the actor's latent (SB3's head; the discrete actors and the
   earlier shipped continuous policies).
 """
@@ -51,7 +52,7 @@ from torch import nn
 from rl.agents.files import policy_path, read_sidecar, sidecar_options
 from rl.agents.numpy_actor import HEADING_SOFTNESS, categorical_action, gaussian_action
 from rl.sim.config import EnvOptions
-from rl.sim.observations import PER_CUSTOMER, SELF, TRUCK
+from rl.sim.observations import CARRYING, PER_CUSTOMER, SELF, TRUCK
 
 _NEG = -1e8
 #: Initial log-std of the Gaussian head (continuous actions).
@@ -82,8 +83,10 @@ def pointer_mean(head: th.Tensor, obs: th.Tensor, k: int) -> th.Tensor:
 
 def option_scores(head: th.Tensor, obs: th.Tensor, k: int) -> th.Tensor:
     """The pointer head's ``(B, 2 + k)`` option scores (hover, truck, customer slots), the
-    absent customer slots set to ``-1e8``."""
+    customer slots set to ``-1e8`` where absent or while the drone carries no parcel (it
+    cannot deliver then: only hover and the truck are options)."""
     present = obs[:, SELF + TRUCK : SELF + TRUCK + PER_CUSTOMER * k : PER_CUSTOMER] > 0.5
+    present = present & (obs[:, CARRYING : CARRYING + 1] > 0.5)
     always = th.ones(present.shape[0], 2, dtype=th.bool, device=present.device)
     live = th.cat([always, present], dim=1)
     return th.where(live, head[:, : 2 + k], th.full_like(head[:, : 2 + k], _NEG))

@@ -48,7 +48,11 @@ from rl.sim.kernels.observations import (
 )
 from rl.sim.kernels.params import GLOBAL_SCALE_KM
 
+#: Index of the "carrying a parcel" feature in the local observation (the self block).
+CARRYING = 2
+
 __all__ = [
+    "CARRYING",
     "CUSTOMER_STATE",
     "DRONE_STATE",
     "GLOBAL_EXTRA",

@@ -13,7 +13,7 @@ from rl.agents.numpy_actor import HEADING_SOFTNESS
 from rl.agents.policy import LOG_STD_INIT, MappoPolicy, SharedPolicy, pointer_mean
 from rl.envs.vec_env import DroneVecEnv
 from rl.sim.config import PAPER_SCENARIOS, EnvOptions
-from rl.sim.observations import PER_CUSTOMER, SELF, TRUCK, local_size
+from rl.sim.observations import CARRYING, PER_CUSTOMER, SELF, TRUCK, local_size
 
 #: The discrete 8-direction set (the default is continuous).
 DISCRETE = EnvOptions(actions="8dir")
@@ -130,6 +130,7 @@ def test_continuous_actions_are_clipped_to_the_box() -> None:
 def test_a_confident_pointer_head_flies_the_waypoint_direction_exactly() -> None:
     k = 3
     obs = th.zeros(3, SELF + TRUCK + PER_CUSTOMER * k)
+    obs[:, CARRYING] = 1.0  # customers are options only while carrying a parcel
     obs[:, SELF : SELF + 2] = th.tensor([0.6, -0.8])  # the truck's waypoint direction
     slot1 = SELF + TRUCK + PER_CUSTOMER
     obs[:, slot1], obs[:, slot1 + 1 : slot1 + 3] = 1.0, th.tensor([0.0, 1.0])  # present
@@ -145,6 +146,9 @@ def test_a_confident_pointer_head_flies_the_waypoint_direction_exactly() -> None
     heading = th.tensor([0.6, 0.2]) / 3
     soft = math.sqrt(float(heading.norm()) ** 2 + HEADING_SOFTNESS**2)
     assert th.allclose(mean[2], 2 / 3 * heading / soft, atol=1e-6)
+    empty = obs.clone()
+    empty[:, CARRYING] = 0.0  # no parcel: slot 1 is masked, hover and truck share the weight
+    assert th.allclose(pointer_mean(head, empty, k)[1], pointer_mean(head, empty, k)[2])
     head[:, -2:] = th.tensor([0.1, 0.2])  # the residual turns the heading
     turned = th.tensor([0.7, -0.6]) / math.hypot(0.7, -0.6)
     assert th.allclose(pointer_mean(head, obs, k)[0], turned, atol=3e-4)
