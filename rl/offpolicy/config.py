@@ -122,13 +122,9 @@ class OffPolicyConfig:
 
     def command(self) -> str:
         """The ``planner train`` command line equivalent to this config."""
-        task = ""
-        if self.options.assignment != "free":
-            task += f" --assignment {self.options.assignment}"
-        if self.options.clearance_km:
-            task += f" --clearance-km {self.options.clearance_km}"
         return (
             f"planner train --algo {self.algo} --scenario {self.scenario} "
             f"--timesteps {self.timesteps} --seed {self.seed} --out {self.out} "
-            f"--device {self.device}{task}" + (" --resume" if self.resume else "")
+            f"--device {self.device}{self.options.task_flags()}"
+            + (" --resume" if self.resume else "")
         )

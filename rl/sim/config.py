@@ -195,6 +195,18 @@ class EnvOptions:
         """Length of one drone's continuous command (2); 0 for the discrete action sets."""
         return 2 if self.continuous else 0
 
+    def task_flags(self) -> str:
+        """The ``planner train`` options that set this task where it differs from the
+        default (``" --assignment lpt --clearance-km 0.001"``, or ``""``); both learners'
+        ``command()`` spell their options with it."""
+        default = EnvOptions()
+        flags = ""
+        if self.assignment != default.assignment:
+            flags += f" --assignment {self.assignment}"
+        if self.clearance_km != default.clearance_km:
+            flags += f" --clearance-km {self.clearance_km}"
+        return flags
+
 
 @dataclass(frozen=True)
 class ScenarioConfig:

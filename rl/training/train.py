@@ -123,10 +123,7 @@ class TrainConfig:
             if f.name in _SPELLED or value == getattr(default, f.name):
                 continue
             base += f" --{f.name.replace('_', '-')} {value}"
-        if self.options.assignment != EnvOptions().assignment:
-            base += f" --assignment {self.options.assignment}"
-        if self.options.clearance_km != EnvOptions().clearance_km:
-            base += f" --clearance-km {self.options.clearance_km}"
+        base += self.options.task_flags()
         default_reward = RewardConfig()
         for f in fields(self.options.reward):
             value = getattr(self.options.reward, f.name)
