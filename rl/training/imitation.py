@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 import torch as th
 
-from rl.agents.policy import MappoPolicy, option_scores
+from rl.agents.policy import MappoPolicy, option_scores, pointer_mean
 from rl.sim.config import EnvOptions, Scenario
 from rl.sim.drone_sim import DroneSim
 from rl.sim.observations import local_obs
@@ -142,12 +142,13 @@ def clone_actor(
 
 
 def _clone_loss(policy: MappoPolicy, x: th.Tensor, y: th.Tensor, label: th.Tensor) -> th.Tensor:
-    mean = policy.actor_logits(x)
-    mse = th.nn.functional.mse_loss(mean, y)
     if not policy.pointer:
-        return mse
+        return th.nn.functional.mse_loss(policy.actor_logits(x), y)
+    # one forward pass gives both the mean (what actor_logits returns) and the option scores
     k = policy.k_customers
-    scores = option_scores(policy.action_net(policy.mlp_extractor.forward_actor(x)), x, k)
+    head = policy.action_net(policy.mlp_extractor.forward_actor(x))
+    mse = th.nn.functional.mse_loss(pointer_mean(head, x, k), y)
+    scores = option_scores(head, x, k)
     known = label >= 0
     if not bool(known.any()):
         return mse

@@ -329,9 +329,10 @@ def _move_continuous(
     clipped to the speed, and the move is ``v * dt``. A move whose segment enters an
     obstacle interior (by more than :data:`~rl.sim.kernels.geometry.GRAZE_KM`) is blocked:
     the drone flies only the part before the contact (to within ``2**-CONTACT_BISECTIONS``
-    of the move) and pays the obstacle penalty. Stopping at the contact rather than where
-    it was means the next step starts from a new point, so a deterministic policy cannot
-    repeat the same blocked move for ever. Returns ``(new positions, blocked moves)``.
+    of the move) or slides along a wall (:func:`_slide`), and pays the obstacle penalty.
+    Moving on rather than staying where it was means the next step starts from a new point,
+    so a deterministic policy cannot repeat the same blocked move for ever. Returns
+    ``(new positions, blocked moves)``.
     """
     n = old.shape[0]
     speed = step_km / dt
