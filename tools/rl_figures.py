@@ -14,7 +14,7 @@ time, peak memory, the training curve and the periodic evaluations) and evaluati
   policies scored under the default reward;
 * ``fig5-boxplots.png``: per-episode reward of every method on each size (learned methods:
   the episodes of all training seeds pooled);
-* ``fig6-curves.png``: reward against agent-steps of every learner, on paper-s and paper-m
+* ``fig6-curves.png``: reward against agent-steps of every learner, on paper-s, paper-m and paper-l
   (the periodic evaluations during training) and on the mixed training episodes (all sizes),
   mean over seeds with a band of +-1 std.
 
@@ -272,20 +272,23 @@ def figure6(data: dict[str, Any], png: Path) -> bool:
     if not runs:
         return False
     plt = _plt()
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4.2), dpi=100)
+    fig, grid = plt.subplots(2, 2, figsize=(12, 8.4), dpi=100)
+    axes = list(grid.flat)
+    # Runs from before paper-l joined the mixed evaluation have no paper-l curve.
+    sizes = [s for s in SIZES if any(_eval_curve(j, s)[0] for j in runs)]
     for m in LEARNERS:
         mine = [j for j in runs if j["method"] == m]
         if not mine:
             continue
-        for ax, size in zip(axes[:2], ("paper-s", "paper-m"), strict=True):
+        for ax, size in zip(axes, sizes, strict=False):
             _band(ax, [_eval_curve(j, size) for j in mine], m, COLORS[m])
-        _band(axes[2], [_curve(j, "episode_reward") for j in mine], m, COLORS[m])
-    _baselines(axes[:2], data, ("paper-s", "paper-m"))
+        _band(axes[3], [_curve(j, "episode_reward") for j in mine], m, COLORS[m])
+    _baselines(axes[: len(sizes)], data, sizes)
     episodes = data["meta"].get("curve_episodes", "?")
-    for ax, size in zip(axes[:2], ("paper-s", "paper-m"), strict=True):
+    for ax, size in zip(axes, sizes, strict=False):
         ax.set(title=f"{size}: evaluation during training ({episodes} episodes)",
                xlabel="agent-steps", ylabel="average reward")  # fmt: skip
-    axes[2].set(title="Training episodes (mixed: S, M, L and variant)", xlabel="agent-steps",
+    axes[3].set(title="Training episodes (mixed: S, M, L and variant)", xlabel="agent-steps",
                 ylabel="mean team episode return")  # fmt: skip
     for ax in axes:
         ax.grid(alpha=0.3)

@@ -175,8 +175,8 @@ def scenario_copies(name: str) -> list[Scenario]:
 
 
 def eval_scenarios(name: str) -> list[str]:
-    """The paper scenarios a run on ``name`` is evaluated on."""
-    return ["paper-s", "paper-m"] if name == "mixed" else [name]
+    """The paper scenarios a run on ``name`` is evaluated on (mixed: all three sizes)."""
+    return ["paper-s", "paper-m", "paper-l"] if name == "mixed" else [name]
 
 
 class _Monitor(BaseCallback):
