@@ -273,7 +273,9 @@ def register(app: typer.Typer) -> None:
         ] = None,
         actor: Annotated[
             str | None,
-            typer.Option(help="continuous actor head: pointer (default) | mlp (mappo, ippo)"),
+            typer.Option(
+                help="continuous actor head: pointer-turn (default) | pointer | mlp (mappo, ippo)"
+            ),
         ] = None,
         reward: Annotated[
             list[str] | None,

@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from rl.agents.files import read_sidecar, sidecar_options
+from rl.agents.turns import TurnGeometry, turn_features_np
 from rl.sim.observations import CARRYING, PER_CUSTOMER, SELF, TRUCK
 
 if TYPE_CHECKING:
@@ -31,8 +32,11 @@ if TYPE_CHECKING:
 _NEG = np.float32(-1e8)
 #: The pointer head's heading ``h`` becomes ``h / sqrt(|h|^2 + s^2)``: unit length (to 2e-4)
 #: for a unit heading, and a smooth zero where the options' directions cancel (shared with
-#: :func:`rl.agents.policy.pointer_mean`).
+#: :func:`rl.agents.heads.pointer_mean`).
 HEADING_SOFTNESS = 0.02
+#: The turns (degrees, off the option's waypoint direction) a ``"pointer-turn"`` head scores:
+#: the teacher's (:mod:`rl.training.teacher`), so that a clone can name the one it takes.
+POINTER_TURNS_DEG = (0.0, 20.0, -20.0, 40.0, -40.0, 70.0, -70.0)
 _KEYS = ("ln_w", "ln_b", "w1", "b1", "w2", "b2", "wa", "ba")
 
 
@@ -56,6 +60,14 @@ class NumpyActor:
         self.use_mask = bool(weights["use_mask"])
         #: Customer slots the pointer head reads (0: a plain linear head).
         self.pointer_k = int(weights.get("pointer_k", 0))
+        #: The turns the pointer head scores (empty: none).
+        self.turns_deg = tuple(float(t) for t in np.atleast_1d(weights.get("turns_deg", [])))
+        #: The turn geometry and its learned feature weights (None: turns from the MLP only).
+        geo = weights.get("turn_geometry")
+        self.geometry = None if geo is None or not len(geo) else TurnGeometry(
+            int(geo[0]), float(geo[1]), float(geo[2]), float(geo[3]))  # fmt: skip
+        self.gap_weights = (np.asarray(weights["gap_weights"], dtype=np.float32)
+                            if self.geometry is not None else None)  # fmt: skip
         #: Continuous actors carry their Gaussian's log-std; discrete ones do not.
         self.continuous = "log_std" in weights
         self._std = np.exp(np.asarray(weights.get("log_std", 0.0), dtype=np.float32))
@@ -80,7 +92,8 @@ class NumpyActor:
         h = np.tanh(h @ w["w2"].T + w["b2"])
         logits = h @ w["wa"].T + w["ba"]
         if self.pointer_k:
-            return pointer_mean_np(logits, x, self.pointer_k)
+            return pointer_mean_np(logits, x, self.pointer_k, self.turns_deg, self.geometry,
+                                   self.gap_weights)  # fmt: skip
         if self.use_mask and not self.continuous:
             mask = x[:, self.local_dim - self.n_actions : self.local_dim] > 0.5
             logits = np.where(mask, logits, _NEG)
@@ -95,25 +108,48 @@ class NumpyActor:
         return categorical_action(head, rng)
 
 
-def pointer_mean_np(head: np.ndarray, obs: np.ndarray, k: int) -> np.ndarray:
-    """:func:`rl.agents.policy.pointer_mean` in float32 numpy: the softmax of the option
+def pointer_mean_np(
+    head: np.ndarray,
+    obs: np.ndarray,
+    k: int,
+    turns_deg: tuple[float, ...] = (),
+    geometry: TurnGeometry | None = None,
+    gap_weights: np.ndarray | None = None,
+) -> np.ndarray:
+    """:func:`rl.agents.heads.pointer_mean` in float32 numpy: the softmax of the option
     scores (customer slots masked where absent or while not carrying) weighting hover, the
-    truck's and the customer slots' waypoint directions, plus the residual; softly
-    normalised and scaled by the weight not on hover."""
-    b = len(obs)
+    truck's and the customer slots' waypoint directions, turned by the softmax of the turn
+    scores, plus the residual; softly normalised and scaled by the weight not on hover."""
+    b, n_turns = len(obs), len(turns_deg)
     slots = obs[:, SELF + TRUCK : SELF + TRUCK + PER_CUSTOMER * k].reshape(b, k, PER_CUSTOMER)
     dirs = np.concatenate(
         [np.zeros((b, 1, 2), np.float32), obs[:, None, SELF : SELF + 2], slots[:, :, 1:3]], axis=1
     )
     carrying = obs[:, CARRYING : CARRYING + 1] > 0.5
     live = np.concatenate([np.ones((b, 2), bool), (slots[:, :, 0] > 0.5) & carrying], axis=1)
-    logits = np.where(live, head[:, : 2 + k], _NEG)
-    e = np.exp(logits - logits.max(axis=1, keepdims=True))
-    weights = e / e.sum(axis=1, keepdims=True)
-    heading = (weights[:, :, None] * dirs).sum(axis=1) + head[:, 2 + k :]
+    weights = _softmax(np.where(live, head[:, : 2 + k], _NEG))
+    heading = (weights[:, :, None] * dirs).sum(axis=1)
+    if n_turns:
+        angles = np.deg2rad(np.asarray(turns_deg, dtype=np.float32))
+        turns = head[:, 2 + k : 2 + k + n_turns]
+        if geometry is not None and gap_weights is not None:
+            soft = np.float32(HEADING_SOFTNESS)
+            unit = heading / np.sqrt((heading * heading).sum(axis=1, keepdims=True) + soft * soft)
+            turns = turns + turn_features_np(obs, unit, k, turns_deg, geometry) @ gap_weights
+        turn = _softmax(turns)
+        cos = (turn * np.cos(angles)).sum(axis=1, keepdims=True)
+        sin = (turn * np.sin(angles)).sum(axis=1, keepdims=True)
+        hx, hy = heading[:, :1], heading[:, 1:]
+        heading = np.concatenate([cos * hx - sin * hy, sin * hx + cos * hy], axis=1)
+    heading = heading + head[:, 2 + k + n_turns :]
     soft = np.float32(HEADING_SOFTNESS)
     norm = np.sqrt((heading * heading).sum(axis=1, keepdims=True) + soft * soft)
     return ((1.0 - weights[:, :1]) * heading / norm).astype(np.float32)
+
+
+def _softmax(logits: np.ndarray) -> np.ndarray:
+    e = np.exp(logits - logits.max(axis=1, keepdims=True))
+    return e / e.sum(axis=1, keepdims=True)
 
 
 def gaussian_action(
@@ -164,7 +200,11 @@ def export_actor(policy: SharedPolicy, policy_zip: str | Path) -> Path:
         "n_actions": np.int64(net.n_actions),
         "use_mask": np.bool_(net.use_mask),
         "pointer_k": np.int64(net.k_customers if net.pointer else 0),
+        "turns_deg": np.asarray(net.turns_deg if net.pointer else (), dtype=np.float32),
     }
+    if net.pointer and net.turn_geometry is not None and net.gap_weights is not None:
+        out["turn_geometry"] = np.asarray(net.turn_geometry.as_tuple(), dtype=np.float64)
+        out["gap_weights"] = net.gap_weights.detach().cpu().numpy().astype(np.float32)
     target = actor_file(policy_zip)
     np.savez(target, **out)
     return target

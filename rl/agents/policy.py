@@ -16,21 +16,26 @@ The action space decides the actor's head (SB3's choice of distribution):
   squash would bias the log-probabilities unless corrected and saturates the mean, where a
   clip leaves the mean's direction exact inside the box, which is what flies straight.
 
-The Gaussian's mean comes from one of two heads (``actor_head``):
+The Gaussian's mean comes from one of three heads (``actor_head``; :mod:`rl.agents.heads`):
 
-* ``"pointer"`` (the default of :class:`rl.training.train.TrainConfig`): the head scores
-  ``2 + K`` options -- hover, the truck, each of the ``K`` customer slots of the observation
-  (absent slots masked, and every slot while the drone carries no parcel) -- and the
-  heading is the softmax-weighted sum of their **waypoint directions** (hover: zero; the
-  others: the unit direction of the first waypoint of the obstacle-aware shortest path,
-  which the observation carries), plus a learned residual velocity of two more outputs;
-  the mean flies that heading at full speed times the weight not on hover. A confident
-  policy therefore flies the exact shortest path at full speed, and the residual is what
-  it can learn to steer clear of other drones with. A plain linear head has to reproduce a
-  unit vector picked out of its input by regression, and never does it exactly: the mean
-  comes out short or bent (MAPPO from scratch flew 1.48x the shortest paths; with imitation
-  1.11-1.18x). This is the attention over candidate targets of pointer networks (Vinyals
-  et al. 2015), on the observation's slots.
+* ``"pointer"``: the head scores ``2 + K`` options -- hover, the truck, each of the ``K``
+  customer slots of the observation (absent slots masked, and every slot while the drone
+  carries no parcel) -- and the heading is the softmax-weighted sum of their **waypoint
+  directions** (hover: zero; the others: the unit direction of the first waypoint of the
+  obstacle-aware shortest path, which the observation carries), plus a learned residual
+  velocity of two more outputs; the mean flies that heading at full speed times the weight
+  not on hover. A confident policy therefore flies the exact shortest path at full speed. A
+  plain linear head has to reproduce a unit vector picked out of its input by regression,
+  and never does it exactly: the mean comes out short or bent (MAPPO from scratch flew
+  1.48x the shortest paths; with imitation 1.11-1.18x). This is the attention over
+  candidate targets of pointer networks (Vinyals et al. 2015), on the observation's slots.
+* ``"pointer-turn"`` (the default of :class:`rl.training.train.TrainConfig`): the same, and
+  the heading is turned by a softmax over the teacher's turns
+  (:data:`rl.agents.numpy_actor.POINTER_TURNS_DEG`), each scored by the MLP plus learned
+  weights on how close that turned step comes to the observed neighbours
+  (:mod:`rl.agents.turns`; the geometry, ``turn_geometry``, is saved with the policy).
+  With the residual alone, a clone of the teacher collided 7-8 times in 100 paper-m
+  episodes where the teacher collided once.
 * ``"mlp"``: a linear layer on the actor's latent (SB3's head; the discrete actors and the
   earlier shipped continuous policies).
 """
@@ -50,46 +55,16 @@ from stable_baselines3.common.type_aliases import PyTorchObs
 from torch import nn
 
 from rl.agents.files import policy_path, read_sidecar, sidecar_options
-from rl.agents.numpy_actor import HEADING_SOFTNESS, categorical_action, gaussian_action
+from rl.agents.heads import head_size, pointer_mean
+from rl.agents.numpy_actor import POINTER_TURNS_DEG, categorical_action, gaussian_action
+from rl.agents.turns import TURN_FEATURES, TurnGeometry
 from rl.sim.config import EnvOptions
-from rl.sim.observations import CARRYING, PER_CUSTOMER, SELF, TRUCK
 
 _NEG = -1e8
 #: Initial log-std of the Gaussian head (continuous actions).
 LOG_STD_INIT = -1.0
 #: The actor heads of continuous policies (see the module docstring).
-ACTOR_HEADS = ("pointer", "mlp")
-
-
-def pointer_mean(head: th.Tensor, obs: th.Tensor, k: int) -> th.Tensor:
-    """The pointer head's Gaussian mean from its ``2 + k + 2`` outputs and the observation.
-
-    ``head[:, :2 + k]`` scores hover, the truck and the ``k`` customer slots (absent slots get
-    ``-1e8``); the heading is the softmax-weighted sum of their waypoint directions plus the
-    residual ``head[:, 2 + k:]``, and the mean is that heading (softly) normalised and scaled
-    by the weight not on hover: full speed unless the policy hovers, so that a blend of two
-    close directions does not fly slower. :func:`rl.agents.numpy_actor.pointer_mean_np` is
-    the same in numpy.
-    """
-    b = obs.shape[0]
-    slots = obs[:, SELF + TRUCK : SELF + TRUCK + PER_CUSTOMER * k].reshape(b, k, PER_CUSTOMER)
-    dirs = th.cat([th.zeros_like(obs[:, None, :2]), obs[:, None, SELF : SELF + 2],
-                   slots[:, :, 1:3]], dim=1)  # fmt: skip
-    weights = th.softmax(option_scores(head, obs, k), dim=1)
-    heading = (weights[:, :, None] * dirs).sum(dim=1) + head[:, 2 + k :]
-    norm = th.sqrt((heading * heading).sum(dim=1, keepdim=True) + HEADING_SOFTNESS**2)
-    return (1.0 - weights[:, :1]) * heading / norm
-
-
-def option_scores(head: th.Tensor, obs: th.Tensor, k: int) -> th.Tensor:
-    """The pointer head's ``(B, 2 + k)`` option scores (hover, truck, customer slots), the
-    customer slots set to ``-1e8`` where absent or while the drone carries no parcel (it
-    cannot deliver then: only hover and the truck are options)."""
-    present = obs[:, SELF + TRUCK : SELF + TRUCK + PER_CUSTOMER * k : PER_CUSTOMER] > 0.5
-    present = present & (obs[:, CARRYING : CARRYING + 1] > 0.5)
-    always = th.ones(present.shape[0], 2, dtype=th.bool, device=present.device)
-    live = th.cat([always, present], dim=1)
-    return th.where(live, head[:, : 2 + k], th.full_like(head[:, : 2 + k], _NEG))
+ACTOR_HEADS = ("pointer-turn", "pointer", "mlp")
 
 
 class SliceExtractor(BaseFeaturesExtractor):
@@ -139,7 +114,9 @@ class MappoPolicy(ActorCriticPolicy):
     Extra keyword arguments: ``local_dim`` (length of the local part), ``n_actions`` (length
     of the action mask at the end of the local part; 0 for continuous actions), ``critic``
     (``"central"`` or ``"local"``), ``use_mask`` (discrete only), ``hidden``,
-    ``critic_hidden``, ``actor_head`` (``"mlp"`` or ``"pointer"``, continuous only) and
+    ``critic_hidden``, ``actor_head`` (``"mlp"``, ``"pointer"`` or ``"pointer-turn"``,
+    continuous only), ``turns_deg`` (default: the head's), ``turn_geometry``
+    (``"pointer-turn"``: :meth:`rl.agents.turns.TurnGeometry.as_tuple`) and
     ``k_customers`` (the observation's customer slots, read by the pointer head). SB3's
     ``log_std_init`` defaults to :data:`LOG_STD_INIT`.
     """
@@ -155,11 +132,24 @@ class MappoPolicy(ActorCriticPolicy):
         critic_hidden: int = 128,
         actor_head: str = "mlp",
         k_customers: int = 0,
+        turns_deg: tuple[float, ...] | None = None,
+        turn_geometry: tuple[float, float, float, float] | None = None,
         **kwargs: Any,
     ) -> None:
         if actor_head not in ACTOR_HEADS:
             raise ValueError(f"actor_head must be one of {ACTOR_HEADS}, not {actor_head!r}")
         self.actor_head = actor_head
+        if turns_deg is None:
+            turns_deg = POINTER_TURNS_DEG if actor_head == "pointer-turn" else ()
+        #: The turns the head scores (saved with the policy, so a later change of the
+        #: default turns does not change a trained policy).
+        self.turns_deg = tuple(float(t) for t in turns_deg)
+        #: The turn features' geometry (``"pointer-turn"`` only; None: turns from the MLP).
+        self.turn_geometry = None
+        if turn_geometry is not None and self.turns_deg:
+            m, step, collision, proximity = turn_geometry
+            self.turn_geometry = TurnGeometry(int(m), step, collision, proximity)
+        self.gap_weights: nn.Parameter | None = None
         self.k_customers = k_customers
         self.local_dim = local_dim
         self.n_actions = n_actions
@@ -184,6 +174,8 @@ class MappoPolicy(ActorCriticPolicy):
             critic_hidden=self.critic_hidden,
             actor_head=self.actor_head,
             k_customers=self.k_customers,
+            turns_deg=self.turns_deg,
+            turn_geometry=None if self.turn_geometry is None else self.turn_geometry.as_tuple(),
         )
         return data
 
@@ -197,11 +189,15 @@ class MappoPolicy(ActorCriticPolicy):
         self.features_extractor = self.pi_features_extractor
         super()._build(lr_schedule)
         if self.pointer:
-            # 2 + K option scores and a 2-d residual; small weights: near-uniform scores and
-            # a zero residual to start from (SB3's gain for its own action head)
-            self.action_net = nn.Linear(self.hidden, 2 + self.k_customers + 2)
+            # 2 + K option scores, the turn scores and a 2-d residual; small weights:
+            # near-uniform scores and a zero residual to start from (SB3's gain for its own
+            # action head)
+            size = head_size(self.k_customers, self.turns_deg)
+            self.action_net = nn.Linear(self.hidden, size)
             nn.init.orthogonal_(self.action_net.weight, gain=0.01)
             nn.init.zeros_(self.action_net.bias)
+            if self.turn_geometry is not None:  # the turn features start unweighted
+                self.gap_weights = nn.Parameter(th.zeros(TURN_FEATURES))
             # the optimizer SB3 just built holds the replaced head's parameters
             self.optimizer = self.optimizer_class(  # type: ignore[call-arg]
                 self.parameters(), lr=lr_schedule(1), **self.optimizer_kwargs
@@ -221,13 +217,14 @@ class MappoPolicy(ActorCriticPolicy):
     @property
     def pointer(self) -> bool:
         """Whether the Gaussian mean comes from the pointer head (see the module docstring)."""
-        return self.actor_head == "pointer" and self.continuous
+        return self.actor_head in ("pointer", "pointer-turn") and self.continuous
 
     def _head(self, latent_pi: th.Tensor, obs: th.Tensor) -> th.Tensor:
         """Gaussian means (continuous) or masked logits (discrete) of the actor's latent."""
         out = self.action_net(latent_pi)
         if self.pointer:
-            return pointer_mean(out, obs, self.k_customers)
+            return pointer_mean(out, obs, self.k_customers, self.turns_deg, self.turn_geometry,
+                                self.gap_weights)  # fmt: skip
         if self.use_mask and not self.continuous:
             mask = obs[:, self.local_dim - self.n_actions : self.local_dim] > 0.5
             out = th.where(mask, out, th.full_like(out, _NEG))

@@ -39,6 +39,7 @@ from rl.sim.kernels import observations as kernels_obs
 from rl.sim.kernels.dispatch import entry
 from rl.sim.kernels.observations import (
     CUSTOMER_STATE,
+    DRONE_OFFSET_KM,
     DRONE_STATE,
     GLOBAL_EXTRA,
     PER_CUSTOMER,
@@ -50,10 +51,13 @@ from rl.sim.kernels.params import GLOBAL_SCALE_KM
 
 #: Index of the "carrying a parcel" feature in the local observation (the self block).
 CARRYING = 2
+#: Index of the drone's own velocity / speed (2 entries) in the self block.
+VELOCITY = 6
 
 __all__ = [
     "CARRYING",
     "CUSTOMER_STATE",
+    "DRONE_OFFSET_KM",
     "DRONE_STATE",
     "GLOBAL_EXTRA",
     "GLOBAL_SCALE_KM",
@@ -61,6 +65,7 @@ __all__ = [
     "PER_DRONE",
     "SELF",
     "TRUCK",
+    "VELOCITY",
     "action_mask",
     "global_size",
     "global_state",

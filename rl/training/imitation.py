@@ -9,9 +9,10 @@ deterministic commands still flew 1.48x (paper-s) and 1.55x (paper-m) the shorte
 So, when ``TrainConfig.imitation_steps`` is set, :func:`warm_start` flies the teacher of
 :mod:`rl.training.teacher` (Smith's rule over the customers the drone may serve, full speed
 along the shortest path, small turns to keep clear of other drones) on the training
-scenarios and records ``(local observation, command, option)`` of every drone that can move.
+scenarios and records ``(local observation, command, option, turn)`` of every drone that can move.
 The actor then learns the teacher's option by cross-entropy and its command by MSE
-(:func:`clone_actor`; a linear head regresses the command only). Every decision of the
+(:func:`clone_actor`; a linear head regresses the command only); a ``"pointer-turn"`` head
+also learns the teacher's turn by cross-entropy. Every decision of the
 teacher can be read off the drone's own observation, so the copy can be exact; the scripted
 controller's LPT queues under ``assignment="free"`` are a global plan the actor cannot see
 (cloning them averaged between customers: 1.34x / 1.42x). Further rounds (DAgger,
@@ -29,32 +30,40 @@ from dataclasses import dataclass
 import numpy as np
 import torch as th
 
-from rl.agents.policy import MappoPolicy, option_scores, pointer_mean
+from rl.agents.heads import pointer_parts
+from rl.agents.policy import MappoPolicy
 from rl.sim.config import EnvOptions, Scenario
 from rl.sim.drone_sim import DroneSim
 from rl.sim.observations import local_obs
 from rl.sim.world import make_layout
-from rl.training.teacher import option_labels, teacher_commands, teacher_targets
+from rl.training.teacher import option_labels, teacher_targets, teacher_turns
 
 #: The Gaussian's log-std after imitation (std 0.2 of a unit command).
 WARM_LOG_STD = float(np.log(0.2))
+#: Cross-entropy weight of a demonstrated turn other than straight ahead. Turns are ~1 % of
+#: the drone-steps; unweighted, the clone keeps straight where the teacher turned.
+TURN_WEIGHT = 1.0
 
 
 @dataclass(frozen=True)
 class Demos:
-    """Demonstrations: local observations, the teacher's commands and option labels."""
+    """Demonstrations: local observations, the teacher's commands, option and turn labels."""
 
     obs: np.ndarray  # (B, local_size) float32
     commands: np.ndarray  # (B, 2) float32
     labels: np.ndarray  # (B,) int64, -1 where no option flies the teacher's target
+    turns: np.ndarray  # (B,) int64, the index into TURNS_DEG of the teacher's turn
 
     def __len__(self) -> int:
         return len(self.obs)
 
     def __add__(self, other: Demos) -> Demos:
-        return Demos(np.concatenate([self.obs, other.obs]),
-                     np.concatenate([self.commands, other.commands]),
-                     np.concatenate([self.labels, other.labels]))  # fmt: skip
+        return Demos(*(np.concatenate([a, b]) for a, b in zip(self.arrays(), other.arrays(),
+                                                               strict=True)))  # fmt: skip
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The four arrays in field order."""
+        return self.obs, self.commands, self.labels, self.turns
 
 
 def teacher_demos(
@@ -76,18 +85,21 @@ def teacher_demos(
     obs: list[np.ndarray] = []
     act: list[np.ndarray] = []
     lab: list[np.ndarray] = []
+    turns: list[np.ndarray] = []
     count, episode = 0, 0
     while count < steps:
         scenario = scenarios[episode % len(scenarios)]
         sim = DroneSim(make_layout(scenario, rng, options), options)
         while True:
             target = teacher_targets(sim)
-            a = teacher_commands(sim, target).astype(np.float32)
+            cmd, turn = teacher_turns(sim, target)
+            a = cmd.astype(np.float32)
             movable = target >= 0
             seen = local_obs(sim)
             obs.append(seen[movable])
             act.append(a[movable])
             lab.append(option_labels(sim, target)[movable])
+            turns.append(turn[movable])
             count += int(movable.sum())
             if student is not None:
                 with th.no_grad():
@@ -97,14 +109,19 @@ def teacher_demos(
             if terminated or truncated:
                 break
         episode += 1
-    return Demos(np.concatenate(obs), np.concatenate(act), np.concatenate(lab))
+    return Demos(np.concatenate(obs), np.concatenate(act), np.concatenate(lab),
+                 np.concatenate(turns).astype(np.int64))  # fmt: skip
 
 
 def actor_parameters(policy: MappoPolicy) -> list[th.nn.Parameter]:
     """The actor's parameters: its MLP, its head and (Gaussian) the log-std."""
     mlp = policy.mlp_extractor.policy_net  # type: ignore[union-attr]
     std = [policy.log_std] if policy.continuous else []
-    return [*mlp.parameters(), *policy.action_net.parameters(), *std]
+    return [*mlp.parameters(), *policy.action_net.parameters(), *_gap(policy), *std]
+
+
+def _gap(policy: MappoPolicy) -> list[th.nn.Parameter]:
+    return [] if policy.gap_weights is None else [policy.gap_weights]
 
 
 def clone_actor(
@@ -123,17 +140,18 @@ def clone_actor(
     the critic are left).
     """
     mlp = policy.mlp_extractor.policy_net  # type: ignore[union-attr]
-    params = [*mlp.parameters(), *policy.action_net.parameters()]
+    params = [*mlp.parameters(), *policy.action_net.parameters(), *_gap(policy)]
     opt = th.optim.Adam(params, lr=learning_rate)
     x = th.as_tensor(demos.obs, device=policy.device)
     y = th.as_tensor(demos.commands, device=policy.device)
     label = th.as_tensor(demos.labels, device=policy.device)
+    turn = th.as_tensor(demos.turns, device=policy.device)
     gen = th.Generator().manual_seed(seed)
     loss_sum, batches = 0.0, 0
     for _ in range(epochs):
         loss_sum, batches = 0.0, 0
         for idx in th.randperm(len(x), generator=gen).split(batch_size):
-            loss = _clone_loss(policy, x[idx], y[idx], label[idx])
+            loss = _clone_loss(policy, x[idx], y[idx], label[idx], turn[idx])
             opt.zero_grad()
             loss.backward()  # type: ignore[no-untyped-call]
             opt.step()
@@ -141,18 +159,24 @@ def clone_actor(
     return loss_sum / max(batches, 1)
 
 
-def _clone_loss(policy: MappoPolicy, x: th.Tensor, y: th.Tensor, label: th.Tensor) -> th.Tensor:
+def _clone_loss(
+    policy: MappoPolicy, x: th.Tensor, y: th.Tensor, label: th.Tensor, turn: th.Tensor
+) -> th.Tensor:
     if not policy.pointer:
         return th.nn.functional.mse_loss(policy.actor_logits(x), y)
-    # one forward pass gives both the mean (what actor_logits returns) and the option scores
-    k = policy.k_customers
+    # one forward pass gives the mean (what actor_logits returns) and the option/turn scores
     head = policy.action_net(policy.mlp_extractor.forward_actor(x))
-    mse = th.nn.functional.mse_loss(pointer_mean(head, x, k), y)
-    scores = option_scores(head, x, k)
+    mean, options, turns = pointer_parts(head, x, policy.k_customers, policy.turns_deg,
+                                         policy.turn_geometry, policy.gap_weights)  # fmt: skip
+    loss = th.nn.functional.mse_loss(mean, y)
     known = label >= 0
-    if not bool(known.any()):
-        return mse
-    return th.nn.functional.cross_entropy(scores[known], label[known]) + mse
+    if bool(known.any()):
+        loss = loss + th.nn.functional.cross_entropy(options[known], label[known])
+    if turns is not None:
+        weight = th.ones(turns.shape[1], device=head.device)
+        weight[1:] = TURN_WEIGHT
+        loss = loss + th.nn.functional.cross_entropy(turns, turn, weight=weight)
+    return loss
 
 
 def warm_start(

@@ -25,10 +25,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from rl.agents.numpy_actor import POINTER_TURNS_DEG
 from rl.sim.drone_sim import FLYING, READY, DroneSim
 
-#: The turns (degrees) the teacher may take off the waypoint direction to keep clear.
-TURNS_DEG = (0.0, 20.0, -20.0, 40.0, -40.0, 70.0, -70.0)
+#: The turns (degrees) the teacher may take off the waypoint direction to keep clear: the
+#: ones a ``"pointer-turn"`` actor scores, so that its clone learns which one it took.
+TURNS_DEG = POINTER_TURNS_DEG
 #: Look only at drones within this many steps (a closer approach needs them nearer).
 _LOOK_STEPS = 3.0
 
@@ -61,9 +63,16 @@ def teacher_targets(sim: DroneSim) -> np.ndarray:
 def teacher_commands(sim: DroneSim, target: np.ndarray | None = None) -> np.ndarray:
     """The teacher's ``(n, 2)`` unit commands towards ``target`` (default
     :func:`teacher_targets`), turned to keep clear; zero for drones that cannot move."""
+    return teacher_turns(sim, target)[0]
+
+
+def teacher_turns(sim: DroneSim, target: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`teacher_commands` and the index into :data:`TURNS_DEG` of each drone's turn
+    (0, straight, where no drone is near; -1 for drones that cannot move)."""
     if target is None:
         target = teacher_targets(sim)
     cmd = np.zeros((sim.n, 2))
+    turn = np.where(target >= 0, 0, -1)
     moving = np.nonzero(target >= 0)[0]
     cmd[moving] = sim.W[moving, target[moving]]
     flying = np.nonzero(sim.status == FLYING)[0]
@@ -71,16 +80,19 @@ def teacher_commands(sim: DroneSim, target: np.ndarray | None = None) -> np.ndar
         others = flying[flying != i]
         near = others[np.hypot(*(sim.pos[others] - sim.pos[i]).T) < _LOOK_STEPS * sim.step_km]
         if len(near):
-            cmd[i] = _clear_turn(sim, int(i), near, cmd[i])
-    return cmd
+            cmd[i], turn[i] = _clear_turn(sim, int(i), near, cmd[i])
+    return cmd, turn
 
 
-def _clear_turn(sim: DroneSim, i: int, near: np.ndarray, heading: np.ndarray) -> np.ndarray:
-    """``heading`` turned by the cheapest of :data:`TURNS_DEG` (see the module docstring)."""
+def _clear_turn(
+    sim: DroneSim, i: int, near: np.ndarray, heading: np.ndarray
+) -> tuple[np.ndarray, int]:
+    """``heading`` turned by the cheapest of :data:`TURNS_DEG` (see the module docstring),
+    and that turn's index."""
     rw = sim.opt.reward
     their = sim.vel[near] * sim.opt.dt_min  # the others' next steps, as they fly now
-    best, best_cost = heading, np.inf
-    for deg in TURNS_DEG:
+    best, best_cost, best_k = heading, np.inf, 0
+    for k, deg in enumerate(TURNS_DEG):
         a = np.deg2rad(deg)
         cos, sin = np.cos(a), np.sin(a)
         step = sim.step_km * np.array(
@@ -93,8 +105,8 @@ def _clear_turn(sim: DroneSim, i: int, near: np.ndarray, heading: np.ndarray) ->
         if gap < rw.proximity_km:
             cost += 0.3 * (rw.proximity_km - gap) / rw.proximity_km
         if cost < best_cost:
-            best, best_cost = step / sim.step_km, cost
-    return best
+            best, best_cost, best_k = step / sim.step_km, cost, k
+    return best, best_k
 
 
 def _closest_approach(p: np.ndarray, u: np.ndarray, q: np.ndarray, v: np.ndarray) -> np.ndarray:

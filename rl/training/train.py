@@ -35,6 +35,7 @@ from planner.model.errors import InputError
 from rl.agents.numpy_actor import export_actor
 from rl.agents.policy import ACTOR_HEADS, MappoPolicy, SharedPolicy
 from rl.agents.scripted import PolicyController
+from rl.agents.turns import TurnGeometry
 from rl.envs.vec_env import DroneVecEnv
 from rl.evaluation.tables import evaluate_controller
 from rl.sim.config import PAPER_SCENARIOS, EnvOptions, RewardConfig, Scenario, ScenarioConfig
@@ -95,9 +96,11 @@ class TrainConfig:
     imitation_rounds: int = 1
     #: Agent-steps at the start of PPO during which only the critic is trained.
     critic_warmup: int = 0
-    #: The continuous actor's head: ``"pointer"`` (weights over the observation's waypoint
-    #: directions) or ``"mlp"`` (a linear head); see :mod:`rl.agents.policy`.
-    actor: str = "pointer"
+    #: The continuous actor's head: ``"pointer-turn"`` (weights over the observation's waypoint
+    #: directions, turned by one of the teacher's turns, scored with the neighbours'
+    #: closeness), ``"pointer"`` (no turns) or ``"mlp"`` (a linear head); see
+    #: :mod:`rl.agents.policy` and :mod:`rl.agents.heads`.
+    actor: str = "pointer-turn"
     #: Width of the actor's two hidden layers (the critic's are 128).
     actor_hidden: int = 64
     eval_every: int = 100_000
@@ -266,6 +269,17 @@ def _check(cfg: TrainConfig) -> None:
                          id=str(cfg.imitation_steps))  # fmt: skip
 
 
+def _turn_geometry(cfg: TrainConfig) -> tuple[float, float, float, float] | None:
+    """The ``"pointer-turn"`` head's geometry: the training scenarios' drones (one speed)."""
+    if cfg.actor != "pointer-turn" or not cfg.options.continuous:
+        return None
+    speeds = {sc.drone.speed_kmh for sc in scenario_copies(cfg.scenario)}
+    if len(speeds) != 1:
+        raise InputError("a pointer-turn actor trains on one drone speed", field="scenario",
+                         id=cfg.scenario)  # fmt: skip
+    return TurnGeometry.of(cfg.options, speeds.pop()).as_tuple()
+
+
 def _new_model(cfg: TrainConfig, env: VecNormalize, out: Path) -> PPO:
     """A fresh PPO with the shared MAPPO/IPPO policy and ``cfg``'s hyperparameters."""
     return PPO(
@@ -288,6 +302,7 @@ def _new_model(cfg: TrainConfig, env: VecNormalize, out: Path) -> PPO:
             "use_mask": cfg.options.action_mask,
             "actor_head": cfg.actor if cfg.options.continuous else "mlp",
             "k_customers": cfg.options.k_customers,
+            "turn_geometry": _turn_geometry(cfg),
             "hidden": cfg.actor_hidden,
             "optimizer_kwargs": {"eps": 1e-5},
         },

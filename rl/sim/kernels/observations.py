@@ -41,6 +41,8 @@ from rl.sim.kernels.step import remaining, values
 #: of the global state (each drone, each customer, the tail); :mod:`rl.sim.observations`
 #: documents them and sizes the buffers from them.
 SELF, TRUCK, PER_CUSTOMER, PER_DRONE = 9, 4, 9, 6
+#: Other drones' offsets are observed in units of this many km (clipped to [-1, 1]).
+DRONE_OFFSET_KM = 0.5
 DRONE_STATE, CUSTOMER_STATE, GLOBAL_EXTRA = 7, 4, 2
 SELF_TRUCK = SELF + TRUCK
 
@@ -206,8 +208,8 @@ def _drones(
                 continue
             b = base + PER_DRONE * s
             out[r, b] = 1.0
-            out[r, b + 1] = _clip1((pos[j, 0] - pos[i, 0]) / 0.5)
-            out[r, b + 2] = _clip1((pos[j, 1] - pos[i, 1]) / 0.5)
+            out[r, b + 1] = _clip1((pos[j, 0] - pos[i, 0]) / DRONE_OFFSET_KM)
+            out[r, b + 2] = _clip1((pos[j, 1] - pos[i, 1]) / DRONE_OFFSET_KM)
             out[r, b + 3] = _squash(dd[j], 0.2)
             out[r, b + 4] = (vel[j, 0] - vel[i, 0]) / speed
             out[r, b + 5] = (vel[j, 1] - vel[i, 1]) / speed

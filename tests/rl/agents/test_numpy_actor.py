@@ -14,7 +14,13 @@ from stable_baselines3 import PPO
 
 import rl
 from rl.agents.files import POLICY_DIR
-from rl.agents.numpy_actor import NumpyActor, actor_file, export_actor, load_actor
+from rl.agents.numpy_actor import (
+    POINTER_TURNS_DEG,
+    NumpyActor,
+    actor_file,
+    export_actor,
+    load_actor,
+)
 from rl.agents.policy import MappoPolicy, SharedPolicy, load_policy
 from rl.envs.vec_env import DroneVecEnv
 from rl.sim.config import PAPER_SCENARIOS, EnvOptions
@@ -66,7 +72,7 @@ def test_numpy_actor_acts_like_the_torch_policy(name: str) -> None:
     assert _same_actions(torch_policy, actor, ("paper-s", "paper-m")) > 500
 
 
-@pytest.mark.parametrize("head", ["mlp", "pointer"])
+@pytest.mark.parametrize("head", ["mlp", "pointer", "pointer-turn"])
 def test_continuous_actor_export_matches_torch(tmp_path, head: str) -> None:  # type: ignore[no-untyped-def]
     """A continuous policy (random weights, pushed off zero) exports its Gaussian mean and
     log-std; the numpy actor's means and clipped actions follow torch's to 1e-5, for both
@@ -88,7 +94,8 @@ def test_continuous_actor_export_matches_torch(tmp_path, head: str) -> None:  # 
     actor = load_actor(target)
     assert actor is not None and actor.continuous and actor.options == opt
     assert np.allclose(actor._std, np.exp(-1.2))
-    assert actor.pointer_k == (opt.k_customers if head == "pointer" else 0)
+    assert actor.pointer_k == (0 if head == "mlp" else opt.k_customers)
+    assert actor.turns_deg == (POINTER_TURNS_DEG if head == "pointer-turn" else ())
     obs = np.random.default_rng(0).normal(size=(64, actor.local_dim)).astype(np.float32)
     obs[:, 13::9][:, : opt.k_customers] = obs[:, 13::9][:, : opt.k_customers] > 0  # presence
     with th.no_grad():

@@ -2,18 +2,15 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 import torch as th
 from stable_baselines3 import PPO
 
-from rl.agents.numpy_actor import HEADING_SOFTNESS
-from rl.agents.policy import LOG_STD_INIT, MappoPolicy, SharedPolicy, pointer_mean
+from rl.agents.policy import LOG_STD_INIT, MappoPolicy, SharedPolicy
 from rl.envs.vec_env import DroneVecEnv
 from rl.sim.config import PAPER_SCENARIOS, EnvOptions
-from rl.sim.observations import CARRYING, PER_CUSTOMER, SELF, TRUCK, local_size
+from rl.sim.observations import local_size
 
 #: The discrete 8-direction set (the default is continuous).
 DISCRETE = EnvOptions(actions="8dir")
@@ -125,30 +122,3 @@ def test_continuous_actions_are_clipped_to_the_box() -> None:
     assert not np.allclose(sampled[:, 1], -0.25)  # really sampled
     shared.seed(3)
     assert np.array_equal(shared.act(obs, deterministic=False), sampled)  # seeded
-
-
-def test_a_confident_pointer_head_flies_the_waypoint_direction_exactly() -> None:
-    k = 3
-    obs = th.zeros(3, SELF + TRUCK + PER_CUSTOMER * k)
-    obs[:, CARRYING] = 1.0  # customers are options only while carrying a parcel
-    obs[:, SELF : SELF + 2] = th.tensor([0.6, -0.8])  # the truck's waypoint direction
-    slot1 = SELF + TRUCK + PER_CUSTOMER
-    obs[:, slot1], obs[:, slot1 + 1 : slot1 + 3] = 1.0, th.tensor([0.0, 1.0])  # present
-    obs[:, SELF + TRUCK + 1 : SELF + TRUCK + 3] = th.tensor([1.0, 0.0])  # slot 0, absent
-    head = th.zeros(3, 2 + k + 2)
-    head[0, 1] = 50.0  # the truck
-    head[1, 3] = 50.0  # customer slot 1
-    head[2, 2] = 50.0  # slot 0 is absent: masked, so hover / truck / slot 1 share it
-    mean = pointer_mean(head, obs, k)
-    assert th.allclose(mean[0], th.tensor([0.6, -0.8]), atol=3e-4)  # full speed, to 2e-4
-    assert th.allclose(mean[1], th.tensor([0.0, 1.0]), atol=3e-4)
-    # a third on hover: two thirds of full speed, along the other two options' mean heading
-    heading = th.tensor([0.6, 0.2]) / 3
-    soft = math.sqrt(float(heading.norm()) ** 2 + HEADING_SOFTNESS**2)
-    assert th.allclose(mean[2], 2 / 3 * heading / soft, atol=1e-6)
-    empty = obs.clone()
-    empty[:, CARRYING] = 0.0  # no parcel: slot 1 is masked, hover and truck share the weight
-    assert th.allclose(pointer_mean(head, empty, k)[1], pointer_mean(head, empty, k)[2])
-    head[:, -2:] = th.tensor([0.1, 0.2])  # the residual turns the heading
-    turned = th.tensor([0.7, -0.6]) / math.hypot(0.7, -0.6)
-    assert th.allclose(pointer_mean(head, obs, k)[0], turned, atol=3e-4)

@@ -64,13 +64,23 @@ def test_each_label_names_the_option_whose_waypoint_direction_the_teacher_flies(
                                        float(direction @ cmd)))  # fmt: skip
         assert min(abs(turn - t) for t in TURNS_DEG) < 1e-3, turn
         turns.append(turn)
+    # the turn label names that turn
+    for x, cmd, lab, k in zip(demos.obs[known], demos.commands[known], demos.labels[known],
+                              demos.turns[known], strict=True):  # fmt: skip
+        direction = x[SELF : SELF + 2] if lab == 1 else x[base + PER_CUSTOMER * (lab - 2) + 1 :][:2]
+        if np.any(direction):
+            a = math.radians(TURNS_DEG[k])
+            turned = [math.cos(a) * direction[0] - math.sin(a) * direction[1],
+                      math.sin(a) * direction[0] + math.cos(a) * direction[1]]  # fmt: skip
+            np.testing.assert_allclose(cmd, turned, atol=1e-5)
+    assert demos.turns.min() == 0 and demos.turns.max() > 0
     assert 0.5 < np.mean(np.abs(turns) < 1e-3) < 1.0  # mostly straight, turning sometimes
 
 
 def test_cloned_actor_flies_the_demonstrated_commands() -> None:
-    for head in ("mlp", "pointer"):
+    for head in ("mlp", "pointer", "pointer-turn"):
         pol = _model(head).policy
-        assert isinstance(pol, MappoPolicy) and pol.pointer == (head == "pointer")
+        assert isinstance(pol, MappoPolicy) and pol.pointer == (head != "mlp")
         demos = teacher_demos([S], OPT, 4000, seed=1)
         shared = SharedPolicy(pol, OPT)
         before = float(np.mean((shared.act(demos.obs) - demos.commands) ** 2))
