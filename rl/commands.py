@@ -277,6 +277,10 @@ def register(app: typer.Typer) -> None:
                 help="continuous actor head: pointer-turn (default) | pointer | mlp (mappo, ippo)"
             ),
         ] = None,
+        turn_scores: Annotated[
+            str | None,
+            typer.Option(help="pointer-turn head: closeness (default) | mlp (mappo, ippo)"),
+        ] = None,
         reward: Annotated[
             list[str] | None,
             typer.Option(
@@ -300,7 +304,7 @@ def register(app: typer.Typer) -> None:
         run_dir = out if out is not None else ("runs/ppo" if name in PPO_CRITIC else f"runs/{name}")
         weights = reward_overrides(reward or [])
         tuning = {"learning_rate": learning_rate, "imitation_steps": imitation_steps,
-                  "critic_warmup": critic_warmup, "actor": actor,
+                  "critic_warmup": critic_warmup, "actor": actor, "turn_scores": turn_scores,
                   "imitation_rounds": imitation_rounds}  # fmt: skip
         if name in PPO_CRITIC:
             _train_ppo(name, scenario, timesteps, seed, run_dir, resume, progress, device,

@@ -101,6 +101,10 @@ class TrainConfig:
     #: closeness), ``"pointer"`` (no turns) or ``"mlp"`` (a linear head); see
     #: :mod:`rl.agents.policy` and :mod:`rl.agents.heads`.
     actor: str = "pointer-turn"
+    #: How a ``"pointer-turn"`` head scores its turns: ``"closeness"`` (the MLP's scores plus
+    #: learned weights on the neighbours' closeness, :mod:`rl.agents.turns`) or ``"mlp"``
+    #: (the MLP's alone; the ablation).
+    turn_scores: str = "closeness"
     #: Width of the actor's two hidden layers (the critic's are 128).
     actor_hidden: int = 64
     eval_every: int = 100_000
@@ -260,6 +264,8 @@ def _check(cfg: TrainConfig) -> None:
         raise InputError("must be 'central' or 'local'", field="critic", id=cfg.critic)
     if cfg.actor not in ACTOR_HEADS:
         raise InputError(f"must be one of {', '.join(ACTOR_HEADS)}", field="actor", id=cfg.actor)
+    if cfg.turn_scores not in ("closeness", "mlp"):
+        raise InputError("must be 'closeness' or 'mlp'", field="turn_scores", id=cfg.turn_scores)
     if cfg.imitation_rounds < 1:
         raise InputError("must be >= 1", field="imitation_rounds", id=str(cfg.imitation_rounds))
     if cfg.timesteps <= 0:
@@ -271,7 +277,7 @@ def _check(cfg: TrainConfig) -> None:
 
 def _turn_geometry(cfg: TrainConfig) -> tuple[float, float, float, float] | None:
     """The ``"pointer-turn"`` head's geometry: the training scenarios' drones (one speed)."""
-    if cfg.actor != "pointer-turn" or not cfg.options.continuous:
+    if cfg.actor != "pointer-turn" or not cfg.options.continuous or cfg.turn_scores == "mlp":
         return None
     speeds = {sc.drone.speed_kmh for sc in scenario_copies(cfg.scenario)}
     if len(speeds) != 1:

@@ -146,3 +146,28 @@ def test_imitation_then_ppo_counts_the_imitation_in_the_wall_time(tmp_path: Path
     assert meta["options"]["assignment"] == "lpt" and meta["options"]["clearance_km"] == 0.001
     assert "--imitation-rounds 2 --assignment lpt --clearance-km 0.001" in meta["command"]
     assert load_policy(tmp_path / "im" / "policy.zip").policy.pointer
+
+
+def test_default_head_is_pointer_turn_with_the_training_drones_geometry(tmp_path: Path) -> None:
+    """The default actor scores its turns with the closeness features, whose geometry (the
+    paper-s drones' step and the reward's radii) is saved with the policy and its numpy
+    actor; ``turn_scores="mlp"`` is the ablation, spelled in the command."""
+    from rl.agents.numpy_actor import load_actor
+    from rl.agents.turns import TurnGeometry
+
+    opt = EnvOptions()
+    small = {"n_steps": 16, "batch_size": 256, "eval_every": 0, "checkpoint_every": 0,
+             "final_eval_episodes": 0}  # fmt: skip
+    train(_cfg(tmp_path / "turn", 64, **small))
+    pol = load_policy(tmp_path / "turn" / "policy.zip").policy
+    assert pol.actor_head == "pointer-turn" and len(pol.turns_deg) == 7
+    assert pol.turn_geometry == TurnGeometry.of(opt, 60.0) and pol.gap_weights is not None
+    actor = load_actor(tmp_path / "turn" / "policy.zip")
+    assert actor is not None and actor.geometry == pol.turn_geometry
+    ablation = _cfg(tmp_path / "mlp", 64, turn_scores="mlp", **small)
+    assert "--turn-scores mlp" in ablation.command()
+    train(ablation)
+    plain = load_policy(tmp_path / "mlp" / "policy.zip").policy
+    assert plain.turns_deg and plain.turn_geometry is None and plain.gap_weights is None
+    with pytest.raises(InputError):
+        train(_cfg(tmp_path / "bad", 64, turn_scores="angles", **small))
