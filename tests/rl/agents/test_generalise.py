@@ -34,5 +34,5 @@ def test_default_policy_is_shipped_with_sidecar() -> None:
         assert key in pol.meta
     assert pol.meta["command"].startswith("planner train ")
     assert pol.options.continuous
-    assert {row["scenario"] for row in pol.meta["evaluation"]} == {"paper-s", "paper-m"}
+    assert {row["scenario"] for row in pol.meta["evaluation"]} == {"paper-s", "paper-m", "paper-l"}
     assert all(row["episodes"] == 100 for row in pol.meta["evaluation"])
