@@ -3,6 +3,7 @@
 Usage::
 
     .venv/bin/python benchmarks/bench_ppo.py [--timesteps 40960] [--actions continuous]
+                                             [--scenario paper-s] [--actor pointer-turn]
 
 Trains the shared policy from scratch (default: paper-s, continuous actions, the trainer's
 default hyperparameters) with the central and the local critic: one torch thread, no
@@ -22,11 +23,13 @@ from rl.sim.config import ACTION_SETS, EnvOptions
 from rl.training.train import TrainConfig, train
 
 
-def run(scenario: str, timesteps: int, critic: str, options: EnvOptions) -> tuple[int, float]:
+def run(
+    scenario: str, timesteps: int, critic: str, options: EnvOptions, actor: str = "pointer-turn"
+) -> tuple[int, float]:
     """Train once; ``(agent-steps, wall s of train())``."""
     with tempfile.TemporaryDirectory() as tmp:
         cfg = TrainConfig(scenario=scenario, timesteps=timesteps, out=tmp, critic=critic,
-                          eval_every=0, checkpoint_every=0, final_eval_episodes=0,
+                          actor=actor, eval_every=0, checkpoint_every=0, final_eval_episodes=0,
                           progress_bar=False, tensorboard=False, options=options)  # fmt: skip
         t0 = time.perf_counter()
         res = train(cfg)
@@ -38,15 +41,16 @@ def main() -> None:
     ap.add_argument("--timesteps", type=int, default=40960)
     ap.add_argument("--scenario", default="paper-s")
     ap.add_argument("--actions", default="continuous", choices=ACTION_SETS)
+    ap.add_argument("--actor", default="pointer-turn", help="continuous actor head")
     ap.add_argument("--no-warm-up", action="store_true")
     args = ap.parse_args()
     options = EnvOptions(actions=args.actions)
     if not args.no_warm_up:
-        run(args.scenario, 1, "central", options)
+        run(args.scenario, 1, "central", options, args.actor)
     for critic in ("central", "local"):
-        steps, wall = run(args.scenario, args.timesteps, critic, options)
-        print(f"{args.scenario} {args.actions} critic={critic}: {steps} agent-steps in "
-              f"{wall:.1f} s = {steps / wall:.0f} agent-steps/s")  # fmt: skip
+        steps, wall = run(args.scenario, args.timesteps, critic, options, args.actor)
+        print(f"{args.scenario} {args.actions} {args.actor} critic={critic}: {steps} "
+              f"agent-steps in {wall:.1f} s = {steps / wall:.0f} agent-steps/s")  # fmt: skip
 
 
 if __name__ == "__main__":
