@@ -3,8 +3,9 @@
 Importing torch and stable-baselines3 costs about two seconds, more than a short solve
 has: the hybrid planner under ``--time-limit 2`` would spend its whole budget loading.
 The actor is small (LayerNorm, two tanh layers, a linear head, the action mask or the
-Gaussian's log-std; with the pointer head, the weighted sum of the observation's waypoint
-directions), so its weights are exported once next to the policy
+Gaussian's log-std; with a pointer head, the weighted sum of the observation's waypoint
+directions, turned by the pointer-turn head's turns and their closeness features of
+:mod:`rl.agents.turns`), so its weights are exported once next to the policy
 (``<name>.actor.npz``, written by :func:`export_actor` at the end of training and for every
 shipped policy) and evaluated here in float32, in the order torch does it. A discrete actor
 picks the arg-max of the masked logits; a continuous one flies the Gaussian mean clipped to

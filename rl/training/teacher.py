@@ -118,7 +118,7 @@ def _closest_approach(p: np.ndarray, u: np.ndarray, q: np.ndarray, v: np.ndarray
 
 
 def option_labels(sim: DroneSim, target: np.ndarray) -> np.ndarray:
-    """The pointer head's option (:func:`rl.agents.policy.pointer_mean`) that flies to each
+    """The pointer head's option (:func:`rl.agents.heads.pointer_mean`) that flies to each
     drone's ``target``: 1 for the truck, ``2 + s`` for the customer in observation slot
     ``s``; -1 where the drone cannot move or the customer is not among its ``K`` slots.
 
