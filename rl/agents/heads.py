@@ -18,6 +18,7 @@ turn named the teacher's in 20-26 % of the steps the teacher turned (the clone t
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 
 import torch as th
@@ -45,13 +46,23 @@ def option_scores(head: th.Tensor, obs: th.Tensor, k: int) -> th.Tensor:
     return th.where(live, head[:, : 2 + k], th.full_like(head[:, : 2 + k], _NEG))
 
 
+@functools.lru_cache(maxsize=16)
+def _cos_sin(
+    turns_deg: tuple[float, ...], dtype: th.dtype, device: th.device
+) -> tuple[th.Tensor, th.Tensor]:
+    """The turns' cosines and sines, built once per dtype and device (the same bits as
+    building them at every call, which took about a tenth of the head's time on a rollout
+    step's 32 rows)."""
+    angles = th.deg2rad(th.tensor(list(turns_deg), dtype=dtype, device=device))
+    return th.cos(angles), th.sin(angles)
+
+
 def turn_features(
     obs: th.Tensor, unit: th.Tensor, k: int, turns_deg: Sequence[float], geo: TurnGeometry
 ) -> th.Tensor:
     """:func:`rl.agents.turns.turn_features_np` in torch: ``(B, T, 3)``."""
     b, m, base = obs.shape[0], geo.m_drones, neighbour_block(k)
-    angles = th.deg2rad(th.tensor(list(turns_deg), dtype=obs.dtype, device=obs.device))
-    cos, sin = th.cos(angles)[None, :], th.sin(angles)[None, :]
+    cos, sin = (x[None, :] for x in _cos_sin(tuple(turns_deg), obs.dtype, obs.device))
     ux = (cos * unit[:, :1] - sin * unit[:, 1:]) * geo.step
     uy = (sin * unit[:, :1] + cos * unit[:, 1:]) * geo.step
     blk = obs[:, base : base + PER_DRONE * m].reshape(b, m, PER_DRONE)
@@ -93,10 +104,10 @@ def pointer_parts(
             unit = heading / th.sqrt((heading * heading).sum(dim=1, keepdim=True)
                                      + HEADING_SOFTNESS**2)  # fmt: skip
             turns = turns + turn_features(obs, unit, k, turns_deg, geometry) @ gap_weights
-        angles = th.deg2rad(th.tensor(list(turns_deg), dtype=head.dtype, device=head.device))
+        turn_cos, turn_sin = _cos_sin(tuple(turns_deg), head.dtype, head.device)
         turn = th.softmax(turns, dim=1)
-        cos = (turn * th.cos(angles)).sum(dim=1, keepdim=True)
-        sin = (turn * th.sin(angles)).sum(dim=1, keepdim=True)
+        cos = (turn * turn_cos).sum(dim=1, keepdim=True)
+        sin = (turn * turn_sin).sum(dim=1, keepdim=True)
         hx, hy = heading[:, :1], heading[:, 1:]
         heading = th.cat([cos * hx - sin * hy, sin * hx + cos * hy], dim=1)
     heading = heading + head[:, 2 + k + n_turns :]
