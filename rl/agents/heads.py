@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import functools
 from collections.abc import Sequence
+from typing import Any
 
 import torch as th
 
@@ -115,13 +116,7 @@ def pointer_parts(
     return (1.0 - weights[:, :1]) * heading / norm, scores, turns
 
 
-def pointer_mean(
-    head: th.Tensor,
-    obs: th.Tensor,
-    k: int,
-    turns_deg: Sequence[float] = (),
-    geometry: TurnGeometry | None = None,
-    gap_weights: th.Tensor | None = None,
-) -> th.Tensor:
-    """The Gaussian mean of :func:`pointer_parts`."""
-    return pointer_parts(head, obs, k, turns_deg, geometry, gap_weights)[0]
+def pointer_mean(head: th.Tensor, obs: th.Tensor, k: int, *turns: Any) -> th.Tensor:
+    """The Gaussian mean of :func:`pointer_parts` (``turns``: its ``turns_deg``, ``geometry``
+    and ``gap_weights``, in that order)."""
+    return pointer_parts(head, obs, k, *turns)[0]
