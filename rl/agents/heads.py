@@ -13,7 +13,7 @@ drones. With a :class:`rl.agents.turns.TurnGeometry`, each turn's score also get
 learned weights times that turn's closeness features (:mod:`rl.agents.turns`): how near the
 turned step comes to the observed neighbours. Learned from the actor's latent alone, the
 turn named the teacher's in 20-26 % of the steps the teacher turned (the clone then collided
-7 times in 100 paper-m episodes, the teacher once).
+7-8 times in 100 paper-m episodes, the teacher once).
 """
 
 from __future__ import annotations
