@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from rl.agents.files import read_sidecar, sidecar_options
-from rl.agents.turns import TurnGeometry, turn_features_np
+from rl.agents.turns import TurnGeometry, turn_cos_sin_np, turn_features_np
 from rl.sim.observations import CARRYING, PER_CUSTOMER, SELF, TRUCK
 
 if TYPE_CHECKING:
@@ -65,8 +65,7 @@ class NumpyActor:
         self.turns_deg = tuple(float(t) for t in np.atleast_1d(weights.get("turns_deg", [])))
         #: The turn geometry and its learned feature weights (None: turns from the MLP only).
         geo = weights.get("turn_geometry")
-        self.geometry = None if geo is None or not len(geo) else TurnGeometry(
-            int(geo[0]), float(geo[1]), float(geo[2]), float(geo[3]))  # fmt: skip
+        self.geometry = None if geo is None or not len(geo) else TurnGeometry.from_tuple(geo)
         self.gap_weights = (np.asarray(weights["gap_weights"], dtype=np.float32)
                             if self.geometry is not None else None)  # fmt: skip
         #: Continuous actors carry their Gaussian's log-std; discrete ones do not.
@@ -122,6 +121,7 @@ def pointer_mean_np(
     truck's and the customer slots' waypoint directions, turned by the softmax of the turn
     scores, plus the residual; softly normalised and scaled by the weight not on hover."""
     b, n_turns = len(obs), len(turns_deg)
+    soft = np.float32(HEADING_SOFTNESS)
     slots = obs[:, SELF + TRUCK : SELF + TRUCK + PER_CUSTOMER * k].reshape(b, k, PER_CUSTOMER)
     dirs = np.concatenate(
         [np.zeros((b, 1, 2), np.float32), obs[:, None, SELF : SELF + 2], slots[:, :, 1:3]], axis=1
@@ -131,19 +131,17 @@ def pointer_mean_np(
     weights = _softmax(np.where(live, head[:, : 2 + k], _NEG))
     heading = (weights[:, :, None] * dirs).sum(axis=1)
     if n_turns:
-        angles = np.deg2rad(np.asarray(turns_deg, dtype=np.float32))
+        turn_cos, turn_sin = turn_cos_sin_np(tuple(turns_deg))
         turns = head[:, 2 + k : 2 + k + n_turns]
         if geometry is not None and gap_weights is not None:
-            soft = np.float32(HEADING_SOFTNESS)
             unit = heading / np.sqrt((heading * heading).sum(axis=1, keepdims=True) + soft * soft)
             turns = turns + turn_features_np(obs, unit, k, turns_deg, geometry) @ gap_weights
         turn = _softmax(turns)
-        cos = (turn * np.cos(angles)).sum(axis=1, keepdims=True)
-        sin = (turn * np.sin(angles)).sum(axis=1, keepdims=True)
+        cos = (turn * turn_cos).sum(axis=1, keepdims=True)
+        sin = (turn * turn_sin).sum(axis=1, keepdims=True)
         hx, hy = heading[:, :1], heading[:, 1:]
         heading = np.concatenate([cos * hx - sin * hy, sin * hx + cos * hy], axis=1)
     heading = heading + head[:, 2 + k + n_turns :]
-    soft = np.float32(HEADING_SOFTNESS)
     norm = np.sqrt((heading * heading).sum(axis=1, keepdims=True) + soft * soft)
     return ((1.0 - weights[:, :1]) * heading / norm).astype(np.float32)
 

@@ -147,8 +147,7 @@ class MappoPolicy(ActorCriticPolicy):
         #: The turn features' geometry (``"pointer-turn"`` only; None: turns from the MLP).
         self.turn_geometry = None
         if turn_geometry is not None and self.turns_deg:
-            m, step, collision, proximity = turn_geometry
-            self.turn_geometry = TurnGeometry(int(m), step, collision, proximity)
+            self.turn_geometry = TurnGeometry.from_tuple(turn_geometry)
         self.gap_weights: nn.Parameter | None = None
         self.k_customers = k_customers
         self.local_dim = local_dim

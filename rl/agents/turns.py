@@ -13,7 +13,8 @@ MLP alone named the teacher's turn in 20-26 % of the steps the teacher turned.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import functools
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -57,6 +58,22 @@ class TurnGeometry:
         """``(m_drones, step, collision, proximity)``, as saved with a policy."""
         return (float(self.m_drones), self.step, self.collision, self.proximity)
 
+    @classmethod
+    def from_tuple(cls, saved: Iterable[float]) -> TurnGeometry:
+        """The geometry :meth:`as_tuple` saved."""
+        m, step, collision, proximity = (float(v) for v in saved)
+        return cls(int(m), step, collision, proximity)
+
+
+@functools.lru_cache(maxsize=16)
+def turn_cos_sin_np(turns_deg: tuple[float, ...]) -> tuple[np.ndarray, np.ndarray]:
+    """The turns' float32 cosines and sines, built once (read-only arrays)."""
+    angles = np.deg2rad(np.asarray(turns_deg, dtype=np.float32))
+    cos, sin = np.cos(angles), np.sin(angles)
+    cos.setflags(write=False)
+    sin.setflags(write=False)
+    return cos, sin
+
 
 def neighbour_block(k: int) -> int:
     """Index of the first neighbour slot in a local observation with ``k`` customer slots."""
@@ -70,8 +87,7 @@ def turn_features_np(
     by each of ``turns_deg``, in float32."""
     f32 = np.float32
     b, m, base = len(obs), geo.m_drones, neighbour_block(k)
-    angles = np.deg2rad(np.asarray(turns_deg, dtype=f32))
-    cos, sin = np.cos(angles)[None, :], np.sin(angles)[None, :]
+    cos, sin = (x[None, :] for x in turn_cos_sin_np(tuple(turns_deg)))
     step = f32(geo.step)
     ux = (cos * unit[:, :1] - sin * unit[:, 1:]) * step
     uy = (sin * unit[:, :1] + cos * unit[:, 1:]) * step

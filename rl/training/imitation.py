@@ -115,13 +115,15 @@ def teacher_demos(
 
 def actor_parameters(policy: MappoPolicy) -> list[th.nn.Parameter]:
     """The actor's parameters: its MLP, its head and (Gaussian) the log-std."""
-    mlp = policy.mlp_extractor.policy_net  # type: ignore[union-attr]
     std = [policy.log_std] if policy.continuous else []
-    return [*mlp.parameters(), *policy.action_net.parameters(), *_gap(policy), *std]
+    return [*_mean_parameters(policy), *std]
 
 
-def _gap(policy: MappoPolicy) -> list[th.nn.Parameter]:
-    return [] if policy.gap_weights is None else [policy.gap_weights]
+def _mean_parameters(policy: MappoPolicy) -> list[th.nn.Parameter]:
+    """The parameters of the actor's mean: its MLP, its head and the turn features' weights."""
+    mlp = policy.mlp_extractor.policy_net  # type: ignore[union-attr]
+    gap = [] if policy.gap_weights is None else [policy.gap_weights]
+    return [*mlp.parameters(), *policy.action_net.parameters(), *gap]
 
 
 def clone_actor(
@@ -139,9 +141,7 @@ def clone_actor(
     scores (rows with a label). Only the actor's MLP and head are trained (the log-std and
     the critic are left).
     """
-    mlp = policy.mlp_extractor.policy_net  # type: ignore[union-attr]
-    params = [*mlp.parameters(), *policy.action_net.parameters(), *_gap(policy)]
-    opt = th.optim.Adam(params, lr=learning_rate)
+    opt = th.optim.Adam(_mean_parameters(policy), lr=learning_rate)
     x = th.as_tensor(demos.obs, device=policy.device)
     y = th.as_tensor(demos.commands, device=policy.device)
     label = th.as_tensor(demos.labels, device=policy.device)

@@ -20,8 +20,7 @@ def test_geometry_is_the_options_lengths_in_offset_units() -> None:
     assert geo.step == pytest.approx(60.0 / 60.0 * opt.dt_min / DRONE_OFFSET_KM)
     assert geo.collision == pytest.approx(opt.reward.collision_km / DRONE_OFFSET_KM)
     assert geo.proximity == pytest.approx(opt.reward.proximity_km / DRONE_OFFSET_KM)
-    m, *lengths = geo.as_tuple()
-    assert TurnGeometry(int(m), *lengths) == geo
+    assert TurnGeometry.from_tuple(geo.as_tuple()) == geo
 
 
 @pytest.mark.parametrize("bad", [(0, 0.1, 0.05, 0.2), (4, 0.0, 0.05, 0.2), (4, 0.1, -1.0, 0.2)])
