@@ -1,13 +1,11 @@
-"""Running CP-SAT for the MIP: its parameters, stopping on request, reporting progress."""
+"""Running CP-SAT for the MIP: its parameters, a hard time limit, stopping on request,
+reporting progress."""
 
 from __future__ import annotations
 
-import threading
-from typing import Any
-
 from ortools.sat.python import cp_model
 
-from planner.solvers.budget import stop_requested
+from planner.solvers.mip.child import CpOutcome, solve_in_child
 from planner.solvers.mip.model import MipModel
 from planner.solvers.progress import report as report_progress
 from planner.solvers.progress import tracked as progress_tracked
@@ -31,46 +29,28 @@ def make_solver(limit: float, seed: int, workers: int, log: bool) -> cp_model.Cp
     return solver
 
 
-def solve_stoppable(solver: cp_model.CpSolver, model: MipModel) -> Any:
-    """``solver.solve(model)``, stopped early when a stop is requested (Ctrl-C).
+def solve_stoppable(solver: cp_model.CpSolver, model: MipModel) -> CpOutcome:
+    """``solver.solve(model)`` with a time limit that holds, stopped early on request (Ctrl-C).
 
-    CP-SAT only looks at its own time limit, so a watcher thread polls the stop request
-    and calls ``stop_search``. While a progress display is tracking the solve, a solution
-    callback also reports each improving CP-SAT solution (only then: the callback is
-    the one thing that could change how CP-SAT runs, and plain solves stay as they were).
+    The solve runs in a child process killed at ``solver``'s time limit plus a grace
+    (:func:`planner.solvers.mip.child.solve_in_child`): CP-SAT's own limit can be overrun
+    by tens of seconds. While a progress display is tracking the solve, each improving
+    CP-SAT solution is reported to it (as scores).
     """
-    finished = threading.Event()
-
-    def watch() -> None:
-        while not finished.wait(0.05):
-            if stop_requested():
-                solver.stop_search()
-                return
-
-    watcher = threading.Thread(target=watch, name="mip-stop-watch", daemon=True)
-    watcher.start()
-    try:
-        if progress_tracked():
-            return solver.solve(model.model, _Reporter(model))
-        return solver.solve(model.model)
-    finally:
-        finished.set()
-        watcher.join()
+    reporter = _Reporter(model) if progress_tracked() else None
+    return solve_in_child(model.model, solver.parameters, reporter)
 
 
-class _Reporter(cp_model.CpSolverSolutionCallback):
+class _Reporter:
     """Reports CP-SAT's improving solutions (as scores) to the progress display."""
 
     def __init__(self, model: MipModel) -> None:
-        super().__init__()
         self.model = model
-        self.count = 0
 
-    def on_solution_callback(self) -> None:
-        self.count += 1
+    def __call__(self, objective: float, bound: float, count: int) -> None:
         report_progress(
-            incumbent=self.model.score_of(self.objective_value) - self.model.eps,
-            bound=self.model.score_of(self.best_objective_bound) + self.model.eps,
-            iterations=self.count,
+            incumbent=self.model.score_of(objective) - self.model.eps,
+            bound=self.model.score_of(bound) + self.model.eps,
+            iterations=count,
             phase="CP-SAT",
         )

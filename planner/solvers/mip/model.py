@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from typing import Any, Protocol
 
 import numpy as np
 from ortools.sat.python import cp_model
@@ -26,6 +27,13 @@ from planner.solvers.mip.scaling import (
     objective_weights,
     reward_slopes,
 )
+
+
+class HasValue(Protocol):
+    """A solution's values: a solver, a solution callback or a child's
+    :class:`~planner.solvers.mip.child.CpOutcome`."""
+
+    def value(self, var: Any) -> int: ...
 
 
 class MipModel:
@@ -273,8 +281,9 @@ class MipModel:
                 out += [(z, i == pick) for i, z in enumerate(self.z[(v, p)])]
         return out
 
-    def extract(self, solver: cp_model.CpSolver | cp_model.CpSolverSolutionCallback) -> Plan:
-        value: Callable[[cp_model.IntVar], int] = solver.value  # type: ignore[assignment]
+    def extract(self, solver: HasValue) -> Plan:
+        """The plan of a solution (``solver.value`` of each literal)."""
+        value: Callable[[cp_model.IntVar], int] = solver.value
         routes = []
         choice = {}
         for v, arcs in enumerate(self.arcs):

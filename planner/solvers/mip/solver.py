@@ -291,8 +291,11 @@ class _Run:
             if self.budget.left() <= MIN_SOLVE_S:
                 return True
             solver = make_solver(self.budget.left(), self.seed, self.opts.workers, self.opts.log)
-            status = solve_stoppable(solver, model)
-            info["cp_status"] = solver.status_name(status)
+            outcome = solve_stoppable(solver, model)
+            status = outcome.status
+            info["cp_status"] = outcome.status_name
+            if outcome.killed:  # CP-SAT overran its limit and was stopped by force
+                info["cp_killed"] = info.get("cp_killed", 0) + 1
             if status == cp_model.INFEASIBLE:
                 # model is a relaxation of the remaining plans: nothing better exists
                 self.infeasible = self.best is None and exact
@@ -300,12 +303,12 @@ class _Run:
                 return True
             if status not in (cp_model.OPTIMAL, cp_model.FEASIBLE):
                 return True
-            j_star = round(solver.objective_value)
+            j_star = round(outcome.objective_value)
             if exact:  # the model is a relaxation of the problem: its bound is valid
-                b = model.score_of(solver.best_objective_bound) + model.eps
+                b = model.score_of(outcome.best_objective_bound) + model.eps
                 self.cp_bound = b if self.cp_bound is None else min(self.cp_bound, b)
                 report_progress(bound=self.cp_bound)
-            found = [model.extract(solver)]
+            found = [model.extract(outcome)]
             if status == cp_model.OPTIMAL and self.budget.left() > MIN_SOLVE_S:
                 found += model.enumerate_window(j_star, self.budget.left(), self.opts.polish_cap)
             for plan in found:
@@ -317,7 +320,7 @@ class _Run:
                 self.proven = exact and not model.window_capped
                 return True
             if model.padding:  # the optimum needs a longer stop: go to the full model
-                self.upper = (float(solver.best_objective_bound), model.k * model.scale)
+                self.upper = (float(outcome.best_objective_bound), model.k * model.scale)
                 return False
             model.forbid([p for p in found if not plan_score(self.data, cands, p)[1]])
         return False
