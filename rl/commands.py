@@ -290,6 +290,9 @@ def register(app: typer.Typer) -> None:
         imitation_rounds: Annotated[
             int | None, typer.Option(help="imitation rounds, DAgger after the first (mappo, ippo)")
         ] = None,
+        update_threads: Annotated[
+            int | None, typer.Option(help="torch threads of the PPO update (mappo, ippo)")
+        ] = None,
         assignment: Annotated[
             str, typer.Option(help="free (paper) | lpt: drones serve their LPT customers")
         ] = "free",
@@ -305,7 +308,8 @@ def register(app: typer.Typer) -> None:
         weights = reward_overrides(reward or [])
         tuning = {"learning_rate": learning_rate, "imitation_steps": imitation_steps,
                   "critic_warmup": critic_warmup, "actor": actor, "turn_scores": turn_scores,
-                  "imitation_rounds": imitation_rounds}  # fmt: skip
+                  "imitation_rounds": imitation_rounds,
+                  "update_threads": update_threads}  # fmt: skip
         if name in PPO_CRITIC:
             _train_ppo(name, scenario, timesteps, seed, run_dir, resume, progress, device,
                        tuning, weights, assignment, clearance_km)  # fmt: skip

@@ -74,6 +74,10 @@ class TrainConfig:
     resume: bool = False
     #: torch device of SB3's PPO (``"cpu"``, ``"cuda"``, ``"auto"``).
     device: str = "cpu"
+    #: torch threads of PPO's update phase (the rollouts stay on one: the environment shares
+    #: the core). A run is reproducible for a given count, not across counts (the matrix
+    #: products split their sums differently).
+    update_threads: int = 1
     n_steps: int = 128
     batch_size: int = 1024
     #: 5 passes over each rollout (MAPPO's setting for hard tasks; half of SB3's 10, which
@@ -270,6 +274,8 @@ def _check(cfg: TrainConfig) -> None:
         raise InputError("must be >= 1", field="imitation_rounds", id=str(cfg.imitation_rounds))
     if cfg.timesteps <= 0:
         raise InputError("must be > 0", field="timesteps", id=str(cfg.timesteps))
+    if cfg.update_threads < 1:
+        raise InputError("must be >= 1", field="update_threads", id=str(cfg.update_threads))
     if cfg.imitation_steps and not cfg.options.continuous:
         raise InputError("needs continuous actions", field="imitation_steps",
                          id=str(cfg.imitation_steps))  # fmt: skip
@@ -341,6 +347,7 @@ def _warm_start(model: PPO, cfg: TrainConfig, copies: list[Scenario], history: H
 def _learn(model: PPO, cfg: TrainConfig, out: Path, history: History) -> tuple[float, bool]:
     """Train up to ``cfg.timesteps``; ``(wall s of this session, interrupted by Ctrl-C)``."""
     remaining = max(0, cfg.timesteps - int(model.num_timesteps))
+    _thread_the_update(model, cfg.update_threads)
     start = time.perf_counter()
     try:
         if remaining:
@@ -354,6 +361,22 @@ def _learn(model: PPO, cfg: TrainConfig, out: Path, history: History) -> tuple[f
     except KeyboardInterrupt:
         return time.perf_counter() - start, True
     return time.perf_counter() - start, False
+
+
+def _thread_the_update(model: PPO, threads: int) -> None:
+    """Run ``model``'s update phase on ``threads`` torch threads, its rollouts on one."""
+    if threads == 1:
+        return
+    update = model.train
+
+    def threaded_update() -> None:
+        th.set_num_threads(threads)
+        try:
+            update()
+        finally:
+            th.set_num_threads(1)
+
+    model.train = threaded_update  # type: ignore[method-assign]
 
 
 def _sidecar(

@@ -171,3 +171,38 @@ def test_default_head_is_pointer_turn_with_the_training_drones_geometry(tmp_path
     assert plain.turns_deg and plain.turn_geometry is None and plain.gap_weights is None
     with pytest.raises(InputError):
         train(_cfg(tmp_path / "bad", 64, turn_scores="angles", **small))
+
+
+def test_update_threads_run_the_update_on_them_and_stay_seeded(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """``update_threads=2``: PPO's update sees two torch threads, the rollouts one; two runs
+    give the same parameters; the command spells the flag; 0 threads is an input error."""
+    import torch as th
+
+    seen: list[int] = []
+    real_update = rl.training.train.PPO.train
+
+    def recording_update(self: rl.training.train.PPO) -> None:
+        seen.append(th.get_num_threads())
+        real_update(self)
+
+    monkeypatch.setattr(rl.training.train.PPO, "train", recording_update)
+
+    def once(out: Path) -> list[np.ndarray]:
+        cfg = _cfg(out, 512, seed=3, n_steps=16, batch_size=256, eval_every=0,
+                   checkpoint_every=0, final_eval_episodes=0, tensorboard=False,
+                   update_threads=2)  # fmt: skip
+        assert "--update-threads 2" in cfg.command()
+        train(cfg)
+        assert th.get_num_threads() == 1  # back to one for the rollouts and what follows
+        pol = load_policy(out / "policy.zip")
+        return [p.detach().numpy().copy() for p in pol.policy.parameters()]
+
+    a, b = once(tmp_path / "a"), once(tmp_path / "b")
+    assert seen == [2, 2]
+    assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
+    assert "--update-threads" not in _cfg(tmp_path, 1).command()
+    with pytest.raises(InputError) as err:
+        train(_cfg(tmp_path / "zero", 10, update_threads=0))
+    assert err.value.field == "update_threads"
