@@ -289,6 +289,9 @@ def main(argv: list[str] | None = None) -> int:
         app(args=argv, prog_name="planner")
     except SystemExit as exit_:
         return exit_.code if isinstance(exit_.code, int) else (0 if exit_.code is None else 1)
+    except InputError as err:  # commands registered outside planner.cli (rl's train, rl-eval)
+        print(f"error: {err}", file=sys.stderr)
+        return 2
     return 0
 
 

@@ -156,3 +156,22 @@ def test_the_offpolicy_command_spells_the_task() -> None:
     cmd = OffPolicyConfig(algo="matd3", options=opt).command()
     assert cmd.endswith("--assignment lpt --clearance-km 0.001")
     assert "--assignment" not in OffPolicyConfig(algo="matd3").command()
+
+
+def test_planner_train_and_rl_eval_bad_input_is_one_line_and_exit_2(tmp_path: Path) -> None:
+    """Through the console entry point in a fresh interpreter: no traceback, the field named,
+    nothing written."""
+    from tests.helpers import run_planner
+
+    cases = (
+        (["train", "--timesteps", "10", "--actor", "lstm"], "'actor'"),
+        (["train", "--algo", "matd3", "--update-threads", "2", "--timesteps", "10"], "'algo'"),
+        (["train", "--timesteps", "10", "--update-threads", "0"], "'update_threads'"),
+        (["rl-eval", "--assignment", "auction"], "'assignment'"),
+    )
+    for args, field in cases:
+        res = run_planner(*args, "--out", tmp_path / "run") if args[0] == "train" else \
+            run_planner(*args)  # fmt: skip
+        lines = res.stderr.strip().splitlines()
+        assert res.returncode == 2 and len(lines) == 1 and field in lines[0], (args, res.stderr)
+    assert not (tmp_path / "run").exists()
