@@ -17,7 +17,7 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
-from planner.comparison.rows import error_row, result_row
+from planner.comparison.rows import Key, error_row, params_id, result_row
 
 
 @dataclass(frozen=True)
@@ -34,8 +34,10 @@ class Job:
     limit_threads: bool = False
 
     @property
-    def key(self) -> tuple[str, str, int, float]:
-        return (self.sha256, self.method, self.seed, float(self.time_limit))
+    def key(self) -> Key:
+        """The job's identity in ``results.csv`` (:func:`planner.comparison.rows.row_key`)."""
+        return (self.sha256, self.method, self.seed, float(self.time_limit),
+                params_id(self.params))  # fmt: skip
 
 
 def file_sha256(path: str | os.PathLike[str]) -> str:
@@ -43,10 +45,19 @@ def file_sha256(path: str | os.PathLike[str]) -> str:
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
-def solution_name(instance: str, method: str, seed: int, time_limit: float) -> str:
-    """File name (under ``solutions/``) of one job's plan."""
+def solution_name(
+    instance: str,
+    method: str,
+    seed: int,
+    time_limit: float,
+    params: Mapping[str, Any] | None = None,
+) -> str:
+    """File name (under ``solutions/``) of one job's plan; jobs with solver parameters add a
+    short hash of them, so that two parameter sets do not share a file."""
     safe = re.sub(r"[^A-Za-z0-9_.-]+", "_", instance)
-    return f"{safe}__{method}__s{seed}__t{time_limit:g}.json"
+    tag = params_id(params)
+    suffix = f"__p{hashlib.sha256(tag.encode()).hexdigest()[:8]}" if tag else ""
+    return f"{safe}__{method}__s{seed}__t{time_limit:g}{suffix}.json"
 
 
 @lru_cache(maxsize=16)
@@ -90,11 +101,12 @@ def run_job(job: Job) -> dict[str, Any]:
             seed=job.seed,
             time_limit=job.time_limit,
             error=f"{type(err).__name__}: {err}",
+            params=job.params,
         )
     finally:
         if job.limit_threads:
             _limit_torch()
-    name = solution_name(instance.name, job.method, job.seed, job.time_limit)
+    name = solution_name(instance.name, job.method, job.seed, job.time_limit, job.params)
     solution = result.solution
     # no wall-clock figure in the file (the row keeps runtime_s): same seed, same bytes
     extra = dict(solution.extra) | {
@@ -108,6 +120,7 @@ def run_job(job: Job) -> dict[str, Any]:
         sha256=job.sha256,
         time_limit=job.time_limit,
         solution=f"solutions/{name}",
+        params=job.params,
     )
 
 

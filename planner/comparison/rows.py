@@ -28,6 +28,7 @@ COLUMN_TYPES: dict[str, str] = {
     "method": "str",
     "seed": "int",
     "time_limit": "float",
+    "params": "json",
     "status": "str",
     "feasible": "bool",
     "n_violations": "int",
@@ -56,21 +57,34 @@ COLUMN_TYPES: dict[str, str] = {
 }
 COLUMNS = tuple(COLUMN_TYPES)
 
-Key = tuple[str, str, int, float]
+Key = tuple[str, str, int, float, str]
+
+
+def params_id(params: Mapping[str, Any] | None) -> str:
+    """The canonical text of a job's solver parameters (``""`` for none), part of its key:
+    a row computed with other parameters is not reused."""
+    return json.dumps(dict(params), sort_keys=True, separators=(",", ":")) if params else ""
 
 
 def row_key(row: Mapping[str, Any]) -> Key:
-    """What identifies a job: instance hash, method, seed and time limit."""
+    """What identifies a job: instance hash, method, seed, time limit and parameters."""
     return (
         str(row["instance_sha256"]),
         str(row["method"]),
         int(row["seed"]),
         float(row["time_limit"]),
+        params_id(row.get("params")),
     )
 
 
 def result_row(
-    result: SolveResult, *, instance_file: str, sha256: str, time_limit: float, solution: str
+    result: SolveResult,
+    *,
+    instance_file: str,
+    sha256: str,
+    time_limit: float,
+    solution: str,
+    params: Mapping[str, Any] | None = None,
 ) -> dict[str, Any]:
     """The row of one finished solve (metrics re-scored by the evaluator)."""
     metrics = result.evaluation.to_dict()
@@ -82,6 +96,7 @@ def result_row(
         "method": result.method,
         "seed": result.seed,
         "time_limit": time_limit,
+        "params": dict(params) if params else None,
         "status": result.status.value,
         "n_violations": len(metrics["violations"]),
         "bound": result.bound,
@@ -107,6 +122,7 @@ def error_row(
     seed: int,
     time_limit: float,
     error: str,
+    params: Mapping[str, Any] | None = None,
 ) -> dict[str, Any]:
     """The row of a job that raised; it is recomputed on the next run."""
     row: dict[str, Any] = dict.fromkeys(COLUMNS)
@@ -117,6 +133,7 @@ def error_row(
         method=method,
         seed=seed,
         time_limit=time_limit,
+        params=dict(params) if params else None,
         status="ERROR",
         feasible=False,
         error=error,

@@ -196,3 +196,20 @@ def test_public_api_compare_is_the_function(instances: list[str], tmp_path: Path
         report=False,
     )
     assert res.computed == 1
+
+
+def test_other_params_are_other_jobs(instances: list[str], tmp_path: Path) -> None:
+    """A row computed with other solver parameters is not reused, and its plan file is not
+    overwritten; the same parameters again are reused."""
+    kw: dict[str, Any] = {"time_limit": 1.0, "seeds": 1, "out_dir": tmp_path, "progress": False}
+    first = compare(instances[:1], ["greedy"], **kw)
+    params = {"greedy": {"sweep_starts": 1}}
+    other = compare(instances[:1], ["greedy"], params=params, **kw)
+    assert first.computed == 1 and other.computed == 1 and other.reused == 0
+    (row,) = other.rows
+    assert row["params"] == {"sweep_starts": 1} and first.rows[0]["params"] is None
+    assert row["solution"] != first.rows[0]["solution"]
+    assert (tmp_path / first.rows[0]["solution"]).exists() and (tmp_path / row["solution"]).exists()
+    again = compare(instances[:1], ["greedy"], params=params, **kw)
+    assert again.computed == 0 and again.reused == 1
+    assert len(read_rows(tmp_path / "results.csv")) == 2
