@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
 from typing import Any
 
 from ortools.sat.python import cp_model
@@ -37,62 +36,15 @@ from planner.solvers.mip.candidates import (
 from planner.solvers.mip.cpsat import make_solver, solve_stoppable
 from planner.solvers.mip.cuts import add_cap
 from planner.solvers.mip.model import MipModel
+from planner.solvers.mip.params import MipParams
 from planner.solvers.mip.splits import is_linear, search_splits
 from planner.solvers.mip.subsets import SubsetBound, slack, subset_bound
-from planner.solvers.params import above, at_least, parse_params
+from planner.solvers.params import parse_params
 from planner.solvers.progress import report as report_progress
 from planner.solvers.result import SolveResult, make_result
 
-#: Default CP-SAT workers: the project's machines have two cores.
-WORKERS = 2
-#: Most near-optimal plans re-timed in floating point by the polish step.
-POLISH_CAP = 200
 #: Seconds below which no further CP-SAT solve is started.
 MIN_SOLVE_S = 0.05
-
-
-@dataclass(frozen=True)
-class MipParams:
-    """Parameters of :func:`solve_mip`.
-
-    Attributes
-    ----------
-    workers
-        CP-SAT's ``num_workers``.
-    scale
-        Time ticks per minute of the integer model; ``None`` chooses it from the data.
-    hint
-        Hint CP-SAT with the best plan so far (the greedy plan at first).
-    polish_cap
-        Most near-optimal plans re-timed in floating point after an optimal solve.
-    log
-        Print CP-SAT's search log.
-    same_duration
-        Candidate mode; ``None`` chooses it (Pareto schedules first, then one per
-        duration under a binding balance). ``False`` alone is inexact under a binding
-        balance and for tests only.
-    subsets
-        Run the exact subset DP first (one or two trucks, at most 14 parking points):
-        it proves the optimum when the best plan without balance is balanced, and
-        otherwise gives CP-SAT its bound as a cap (``docs/mip.md``).
-    splits
-        When the DP's best plan is unbalanced, search the splits it left open exactly
-        first (two trucks, no delivery near the horizon; :mod:`~.splits`).
-    """
-
-    workers: int = WORKERS
-    scale: float | None = None
-    hint: bool = True
-    polish_cap: int = POLISH_CAP
-    log: bool = False
-    same_duration: bool | None = None
-    subsets: bool = True
-    splits: bool = True
-
-    def __post_init__(self) -> None:
-        at_least("workers", self.workers, 1)
-        above("scale", self.scale, 0)
-        at_least("polish_cap", self.polish_cap, 0)
 
 
 def solve_mip(

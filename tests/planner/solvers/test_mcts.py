@@ -94,7 +94,7 @@ def test_mcts_returns_its_mip_warm_start_when_that_scores_more(
         started=time.perf_counter(),
         claimed_score=score,
     )
-    monkeypatch.setattr("planner.solvers.mcts.solve_mip", lambda *a, **k: stand_in)
+    monkeypatch.setattr("planner.solvers.mcts.solver.solve_mip", lambda *a, **k: stand_in)
     result = solve(inst, "mcts", time_limit=2.0, seed=0, params={"schedules": False})
     assert result.info["mip_score"] == stand_in.score
     assert result.info["returned"] == "mip warm start"
