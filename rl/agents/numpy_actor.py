@@ -7,7 +7,13 @@ Gaussian's log-std; with a pointer head, the weighted sum of the observation's w
 directions, turned by the pointer-turn head's turns and their closeness features of
 :mod:`rl.agents.turns`), so its weights are exported once next to the policy
 (``<name>.actor.npz``, written by :func:`export_actor` at the end of training and for every
-shipped policy) and evaluated here in float32, in the order torch does it. A discrete actor
+shipped policy) and evaluated here in the order torch does it, but in float64, rounded to
+float32 only at the end: float32 matrix products and transcendentals come out differently
+in their last bits on different CPUs (OpenBLAS picks its kernels by CPU; the hybrid's plan
+for a seed differed between an Intel and an AMD machine), and those bits decide where a
+drone flies. In float64 they are far below float32's resolution, so the actions, and the
+hybrid's plans, are the same on every x86-64 machine (with OpenBLAS forced to each of its
+kernels on one machine, ``tests/rl/agents/test_numpy_actor.py``). A discrete actor
 picks the arg-max of the masked logits; a continuous one flies the Gaussian mean clipped to
 ``[-1, 1]`` (as :class:`rl.agents.policy.SharedPolicy` does). ``tests/rl/agents/
 test_numpy_actor.py`` checks that it gives the torch policy's actions on recorded
@@ -39,6 +45,8 @@ HEADING_SOFTNESS = 0.02
 #: the teacher's (:mod:`rl.training.teacher`), so that a clone can name the one it takes.
 POINTER_TURNS_DEG = (0.0, 20.0, -20.0, 40.0, -40.0, 70.0, -70.0)
 _KEYS = ("ln_w", "ln_b", "w1", "b1", "w2", "b2", "wa", "ba")
+#: torch's LayerNorm epsilon as its float32 holds it.
+_LN_EPS = np.float64(np.float32(1e-5))
 
 
 def actor_file(policy_zip: str | Path) -> Path:
@@ -55,7 +63,7 @@ class NumpyActor:
     """
 
     def __init__(self, weights: dict[str, np.ndarray], meta: dict[str, Any]) -> None:
-        self._w = {k: np.asarray(weights[k], dtype=np.float32) for k in _KEYS}
+        self._w = {k: np.asarray(weights[k], dtype=np.float32).astype(np.float64) for k in _KEYS}
         self.local_dim = int(weights["local_dim"])
         self.n_actions = int(weights["n_actions"])
         self.use_mask = bool(weights["use_mask"])
@@ -66,7 +74,7 @@ class NumpyActor:
         #: The turn geometry and its learned feature weights (None: turns from the MLP only).
         geo = weights.get("turn_geometry")
         self.geometry = None if geo is None or not len(geo) else TurnGeometry.from_tuple(geo)
-        self.gap_weights = (np.asarray(weights["gap_weights"], dtype=np.float32)
+        self.gap_weights = (np.asarray(weights["gap_weights"], dtype=np.float64)
                             if self.geometry is not None else None)  # fmt: skip
         #: Continuous actors carry their Gaussian's log-std; discrete ones do not.
         self.continuous = "log_std" in weights
@@ -83,11 +91,11 @@ class NumpyActor:
         """The head of ``(B, >= local_dim)`` observations: masked action logits (discrete) or
         the Gaussian means, unclipped (continuous)."""
         w = self._w
-        x = np.asarray(obs_batch, dtype=np.float32).reshape(len(obs_batch), -1)
-        x = x[:, : self.local_dim]
+        x32 = np.asarray(obs_batch, dtype=np.float32).reshape(len(obs_batch), -1)
+        x = x32[:, : self.local_dim].astype(np.float64)
         mean = x.mean(axis=1, keepdims=True)
         var = ((x - mean) ** 2).mean(axis=1, keepdims=True)
-        h = (x - mean) / np.sqrt(var + np.float32(1e-5)) * w["ln_w"] + w["ln_b"]
+        h = (x - mean) / np.sqrt(var + _LN_EPS) * w["ln_w"] + w["ln_b"]
         h = np.tanh(h @ w["w1"].T + w["b1"])
         h = np.tanh(h @ w["w2"].T + w["b2"])
         logits = h @ w["wa"].T + w["ba"]
@@ -97,7 +105,7 @@ class NumpyActor:
         if self.use_mask and not self.continuous:
             mask = x[:, self.local_dim - self.n_actions : self.local_dim] > 0.5
             logits = np.where(mask, logits, _NEG)
-        return logits
+        return logits.astype(np.float32)
 
     def act(self, obs_batch: np.ndarray, deterministic: bool = True) -> np.ndarray:
         """One action per row, deterministic or sampled, as SharedPolicy acts."""
@@ -116,22 +124,23 @@ def pointer_mean_np(
     geometry: TurnGeometry | None = None,
     gap_weights: np.ndarray | None = None,
 ) -> np.ndarray:
-    """:func:`rl.agents.heads.pointer_mean` in float32 numpy: the softmax of the option
+    """:func:`rl.agents.heads.pointer_mean` in numpy (in the dtype of ``head`` and ``obs``,
+    float32 out): the softmax of the option
     scores (customer slots masked where absent or while not carrying) weighting hover, the
     truck's and the customer slots' waypoint directions, turned by the softmax of the turn
     scores, plus the residual; softly normalised and scaled by the weight not on hover."""
-    b, n_turns = len(obs), len(turns_deg)
-    soft = np.float32(HEADING_SOFTNESS)
+    b, n_turns, ft = len(obs), len(turns_deg), head.dtype.type
+    soft = ft(HEADING_SOFTNESS)
     slots = obs[:, SELF + TRUCK : SELF + TRUCK + PER_CUSTOMER * k].reshape(b, k, PER_CUSTOMER)
     dirs = np.concatenate(
-        [np.zeros((b, 1, 2), np.float32), obs[:, None, SELF : SELF + 2], slots[:, :, 1:3]], axis=1
+        [np.zeros((b, 1, 2), ft), obs[:, None, SELF : SELF + 2], slots[:, :, 1:3]], axis=1
     )
     carrying = obs[:, CARRYING : CARRYING + 1] > 0.5
     live = np.concatenate([np.ones((b, 2), bool), (slots[:, :, 0] > 0.5) & carrying], axis=1)
     weights = _softmax(np.where(live, head[:, : 2 + k], _NEG))
     heading = (weights[:, :, None] * dirs).sum(axis=1)
     if n_turns:
-        turn_cos, turn_sin = turn_cos_sin_np(tuple(turns_deg))
+        turn_cos, turn_sin = turn_cos_sin_np(tuple(turns_deg), ft)
         turns = head[:, 2 + k : 2 + k + n_turns]
         if geometry is not None and gap_weights is not None:
             unit = heading / np.sqrt((heading * heading).sum(axis=1, keepdims=True) + soft * soft)

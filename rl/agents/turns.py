@@ -16,6 +16,7 @@ from __future__ import annotations
 import functools
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -66,10 +67,13 @@ class TurnGeometry:
 
 
 @functools.lru_cache(maxsize=16)
-def turn_cos_sin_np(turns_deg: tuple[float, ...]) -> tuple[np.ndarray, np.ndarray]:
-    """The turns' float32 cosines and sines, built once (read-only arrays)."""
-    angles = np.deg2rad(np.asarray(turns_deg, dtype=np.float32))
-    cos, sin = np.cos(angles), np.sin(angles)
+def turn_cos_sin_np(
+    turns_deg: tuple[float, ...], dtype: type[np.floating[Any]] = np.float32
+) -> tuple[np.ndarray, np.ndarray]:
+    """The turns' cosines and sines in ``dtype``, built once (read-only arrays); computed in
+    float64 and rounded, so that they do not depend on the CPU's SIMD routines."""
+    angles = np.deg2rad(np.asarray(turns_deg, dtype=np.float64))
+    cos, sin = np.cos(angles).astype(dtype), np.sin(angles).astype(dtype)
     cos.setflags(write=False)
     sin.setflags(write=False)
     return cos, sin
@@ -84,10 +88,11 @@ def turn_features_np(
     obs: np.ndarray, unit: np.ndarray, k: int, turns_deg: Sequence[float], geo: TurnGeometry
 ) -> np.ndarray:
     """``(B, T, 3)`` features (module docstring) of turning the unit heading ``unit (B, 2)``
-    by each of ``turns_deg``, in float32."""
-    f32 = np.float32
+    by each of ``turns_deg``, in the dtype of ``unit`` (float32, or float64 for the numpy
+    actor); ``obs`` has the same dtype."""
+    f32 = unit.dtype.type
     b, m, base = len(obs), geo.m_drones, neighbour_block(k)
-    cos, sin = (x[None, :] for x in turn_cos_sin_np(tuple(turns_deg)))
+    cos, sin = (x[None, :] for x in turn_cos_sin_np(tuple(turns_deg), f32))
     step = f32(geo.step)
     ux = (cos * unit[:, :1] - sin * unit[:, 1:]) * step
     uy = (sin * unit[:, :1] + cos * unit[:, 1:]) * step
@@ -105,7 +110,7 @@ def turn_features_np(
 
 
 def _features_np(gap: np.ndarray, geo: TurnGeometry) -> np.ndarray:
-    f32 = np.float32
+    f32 = gap.dtype.type
     near = f32(1.25 * geo.collision)
     sharp = f32(0.1 * geo.collision)
     return np.stack(

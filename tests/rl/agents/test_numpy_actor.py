@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from dataclasses import asdict
@@ -131,3 +132,42 @@ def test_the_hybrid_flyer_does_not_import_torch() -> None:
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
     assert res.returncode == 0, res.stderr
     assert res.stdout.split() == ["NumpyActor", "False"]
+
+
+_ACTIONS_DIGEST = """
+import hashlib, numpy as np, rl
+from rl.agents.files import POLICY_DIR
+from rl.agents.numpy_actor import load_actor
+actor = load_actor(POLICY_DIR / "mixed.zip")
+digest = hashlib.sha256()
+for scenario in ("paper-s", "paper-m"):
+    env = rl.DroneStopEnv(scenario, options=actor.options, seed=3)
+    obs, _ = env.reset(seed=3)
+    for _ in range(300):
+        act = actor.act(obs)
+        digest.update(act.tobytes())
+        obs, _, terminated, truncated, _ = env.step(act)
+        if terminated or truncated:
+            obs, _ = env.reset()
+print(digest.hexdigest())
+"""
+
+
+def test_the_actor_flies_the_same_bits_with_every_blas_kernel_and_simd_level() -> None:
+    """The shipped actor's actions over 600 flown steps are bit-identical whichever kernels
+    OpenBLAS and numpy's SIMD dispatch pick (forced to older ones here, as on other CPUs):
+    float32 products alone differed in their last bits and so did the hybrid's plans."""
+    forced = (
+        {},
+        {"OPENBLAS_CORETYPE": "Prescott"},
+        {"OPENBLAS_CORETYPE": "Sandybridge",
+         "NPY_DISABLE_CPU_FEATURES": "X86_V3 X86_V4 AVX512_ICL AVX512_SPR"},
+    )  # fmt: skip
+    digests = set()
+    for extra in forced:
+        env = {k: v for k, v in os.environ.items() if k not in ("OPENBLAS_CORETYPE",
+               "NPY_DISABLE_CPU_FEATURES")} | extra  # fmt: skip
+        res = subprocess.run([sys.executable, "-c", _ACTIONS_DIGEST], capture_output=True,
+                             text=True, cwd=ROOT, env=env, timeout=120, check=True)  # fmt: skip
+        digests.add(res.stdout.strip())
+    assert len(digests) == 1, digests
