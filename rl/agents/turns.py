@@ -16,7 +16,6 @@ from __future__ import annotations
 import functools
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
@@ -68,10 +67,10 @@ class TurnGeometry:
 
 @functools.lru_cache(maxsize=16)
 def turn_cos_sin_np(
-    turns_deg: tuple[float, ...], dtype: type[np.floating[Any]] = np.float32
+    turns_deg: tuple[float, ...], dtype: str = "float32"
 ) -> tuple[np.ndarray, np.ndarray]:
-    """The turns' cosines and sines in ``dtype``, built once (read-only arrays); computed in
-    float64 and rounded, so that they do not depend on the CPU's SIMD routines."""
+    """The turns' cosines and sines in ``dtype`` (its name), built once (read-only arrays);
+    computed in float64 and rounded, so that they do not depend on the CPU's SIMD routines."""
     angles = np.deg2rad(np.asarray(turns_deg, dtype=np.float64))
     cos, sin = np.cos(angles).astype(dtype), np.sin(angles).astype(dtype)
     cos.setflags(write=False)
@@ -90,10 +89,10 @@ def turn_features_np(
     """``(B, T, 3)`` features (module docstring) of turning the unit heading ``unit (B, 2)``
     by each of ``turns_deg``, in the dtype of ``unit`` (float32, or float64 for the numpy
     actor); ``obs`` has the same dtype."""
-    f32 = unit.dtype.type
+    real = unit.dtype.type
     b, m, base = len(obs), geo.m_drones, neighbour_block(k)
-    cos, sin = (x[None, :] for x in turn_cos_sin_np(tuple(turns_deg), f32))
-    step = f32(geo.step)
+    cos, sin = (x[None, :] for x in turn_cos_sin_np(tuple(turns_deg), unit.dtype.name))
+    step = real(geo.step)
     ux = (cos * unit[:, :1] - sin * unit[:, 1:]) * step
     uy = (sin * unit[:, :1] + cos * unit[:, 1:]) * step
     blk = obs[:, base : base + PER_DRONE * m].reshape(b, m, PER_DRONE)
@@ -101,23 +100,24 @@ def turn_features_np(
     vy = (blk[:, :, 5] + obs[:, VELOCITY + 1 : VELOCITY + 2]) * step
     d0x, d0y = -blk[:, None, :, 1], -blk[:, None, :, 2]
     dvx, dvy = ux[:, :, None] - vx[:, None, :], uy[:, :, None] - vy[:, None, :]
-    den = np.maximum(dvx * dvx + dvy * dvy, f32(1e-12))
-    t = np.clip(-(d0x * dvx + d0y * dvy) / den, f32(0.0), f32(1.0))
+    den = np.maximum(dvx * dvx + dvy * dvy, real(1e-12))
+    t = np.clip(-(d0x * dvx + d0y * dvy) / den, real(0.0), real(1.0))
     gx, gy = d0x + t * dvx, d0y + t * dvy
-    gap = np.sqrt(gx * gx + gy * gy + f32(1e-12))
-    gap = np.where(blk[:, None, :, 0] > 0.5, gap, f32(_FAR)).min(axis=2)
+    gap = np.sqrt(gx * gx + gy * gy + real(1e-12))
+    gap = np.where(blk[:, None, :, 0] > 0.5, gap, real(_FAR)).min(axis=2)
     return _features_np(gap, geo)
 
 
 def _features_np(gap: np.ndarray, geo: TurnGeometry) -> np.ndarray:
-    f32 = gap.dtype.type
-    near = f32(1.25 * geo.collision)
-    sharp = f32(0.1 * geo.collision)
+    real = gap.dtype.type
+    near = real(1.25 * geo.collision)
+    sharp = real(0.1 * geo.collision)
+    edge = real(60.0)
     return np.stack(
         [
-            np.maximum(f32(0.0), f32(1.0) - gap / near),
-            f32(1.0) / (f32(1.0) + np.exp(np.clip((gap - near) / sharp, f32(-60.0), f32(60.0)))),
-            np.maximum(f32(0.0), f32(1.0) - gap / f32(geo.proximity)),
+            np.maximum(real(0.0), real(1.0) - gap / near),
+            real(1.0) / (real(1.0) + np.exp(np.clip((gap - near) / sharp, -edge, edge))),
+            np.maximum(real(0.0), real(1.0) - gap / real(geo.proximity)),
         ],
         axis=-1,
-    ).astype(f32)
+    ).astype(real)
