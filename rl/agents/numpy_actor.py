@@ -140,7 +140,7 @@ def pointer_mean_np(
     weights = _softmax(np.where(live, head[:, : 2 + k], _NEG))
     heading = (weights[:, :, None] * dirs).sum(axis=1)
     if n_turns:
-        turn_cos, turn_sin = turn_cos_sin_np(tuple(turns_deg), ft)
+        turn_cos, turn_sin = turn_cos_sin_np(tuple(turns_deg), head.dtype.name)
         turns = head[:, 2 + k : 2 + k + n_turns]
         if geometry is not None and gap_weights is not None:
             unit = heading / np.sqrt((heading * heading).sum(axis=1, keepdims=True) + soft * soft)
