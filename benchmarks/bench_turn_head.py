@@ -54,14 +54,16 @@ SIZES = ("paper-s", "paper-m", "paper-l")
 def clone(name: str, out: Path) -> Path:
     """Train the variant's clone into ``out``; its ``policy.zip``."""
     head, features, weight = VARIANTS[name]
-    imitation.TURN_WEIGHT = weight
+    imitation.TURN_WEIGHT = weight  # the ablation's weight, for this clone only
     cfg = TrainConfig(scenario="mixed", timesteps=6272, seed=1, out=str(out), critic="central",
                       imitation_steps=200_000, imitation_rounds=3, critic_warmup=10**9,
                       actor=head, turn_scores="closeness" if features else "mlp",
                       options=OPTIONS, eval_every=0, final_eval_episodes=0,
                       checkpoint_every=0, progress_bar=False, tensorboard=False)  # fmt: skip
-    train(cfg)
-    imitation.TURN_WEIGHT = 1.0
+    try:
+        train(cfg)
+    finally:
+        imitation.TURN_WEIGHT = 1.0
     return out / "policy.zip"
 
 

@@ -41,7 +41,9 @@ from rl.training.teacher import option_labels, teacher_targets, teacher_turns
 #: The Gaussian's log-std after imitation (std 0.2 of a unit command).
 WARM_LOG_STD = float(np.log(0.2))
 #: Cross-entropy weight of a demonstrated turn other than straight ahead. Turns are ~1 % of
-#: the drone-steps; unweighted, the clone keeps straight where the teacher turned.
+#: the drone-steps, and with the MLP's turn scores alone an unweighted clone keeps straight
+#: where the teacher turned; the closeness features name the turn without a weight, so the
+#: shipped recipe uses 1. ``benchmarks/bench_turn_head.py`` sets 8 for its ablation row.
 TURN_WEIGHT = 1.0
 
 
