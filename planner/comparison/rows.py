@@ -210,7 +210,10 @@ class RowLog:
         self.path.parent.mkdir(parents=True, exist_ok=True)
         fresh = not self.path.exists() or self.path.stat().st_size == 0
         if not fresh and not _has_header(self.path):
-            fresh = True  # an unreadable file from another version: start over
+            # a file from another version (other columns): its rows cannot be reused, but
+            # they are kept beside it, not overwritten
+            set_aside(self.path)
+            fresh = True
         self._fh = self.path.open("w" if fresh else "a", encoding="utf-8", newline="")
         if fresh:
             self._write(header())
@@ -227,6 +230,15 @@ class RowLog:
 
     def close(self) -> None:
         self._fh.close()
+
+
+def set_aside(path: Path) -> Path:
+    """Rename ``path`` to the first free ``NAME.old``, ``NAME.old2``, ...; the new name."""
+    n = 1
+    while (target := path.with_name(f"{path.name}.old{n if n > 1 else ''}")).exists():
+        n += 1
+    path.rename(target)
+    return target
 
 
 def _has_header(path: Path) -> bool:

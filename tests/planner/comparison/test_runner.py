@@ -213,3 +213,21 @@ def test_other_params_are_other_jobs(instances: list[str], tmp_path: Path) -> No
     again = compare(instances[:1], ["greedy"], params=params, **kw)
     assert again.computed == 0 and again.reused == 1
     assert len(read_rows(tmp_path / "results.csv")) == 2
+
+
+def test_a_results_file_of_another_version_is_set_aside_not_overwritten(
+    instances: list[str], tmp_path: Path
+) -> None:
+    """Its rows cannot be reused (other columns), so they are recomputed, and the old file
+    is kept as ``results.csv.old`` (then ``.old2``) byte for byte."""
+    old = "instance,method,seed,score\ntiny-s1,greedy,0,46.5\n"
+    (tmp_path / "results.csv").write_text(old)
+    kw: dict[str, Any] = {"time_limit": 1.0, "seeds": 1, "out_dir": tmp_path, "progress": False}
+    res = compare(instances[:1], ["greedy"], **kw)
+    assert res.computed == 1 and res.reused == 0
+    assert (tmp_path / "results.csv.old").read_text() == old
+    assert len(read_rows(tmp_path / "results.csv")) == 1
+    (tmp_path / "results.csv").write_text(old + "tiny-s1,greedy,1,46.5\n")
+    compare(instances[:1], ["greedy"], **kw)
+    assert (tmp_path / "results.csv.old").read_text() == old
+    assert (tmp_path / "results.csv.old2").read_text().endswith("1,46.5\n")
