@@ -88,11 +88,26 @@ class CpOutcome:
         return self.solution[index] if index >= 0 else 1 - self.solution[-index - 1]
 
 
+def _new_solver(parameters: Any) -> cp_model.CpSolver:
+    """A CP-SAT solver with a copy of ``parameters``."""
+    solver = cp_model.CpSolver()
+    solver.parameters.parse_text_format(str(parameters))
+    return solver
+
+
+def _answer(solver: cp_model.CpSolver, status: Any) -> tuple[int, float, float, tuple[int, ...]]:
+    """``(status, objective, bound, solution)`` of a finished solve (no solution unless
+    OPTIMAL or FEASIBLE)."""
+    solution: tuple[int, ...] = ()
+    if status in (cp_model.OPTIMAL, cp_model.FEASIBLE):
+        solution = tuple(solver.response_proto.solution)
+    return int(status), solver.objective_value, solver.best_objective_bound, solution
+
+
 def _child(model: cp_model.CpModel, parameters: Any, out: Connection, control: Connection) -> None:
     """The forked child: solve, streaming each solution, and send the final answer."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    solver = cp_model.CpSolver()
-    solver.parameters.parse_text_format(str(parameters))
+    solver = _new_solver(parameters)
 
     def listen() -> None:  # a "stop" from the parent (or its end) stops the search
         with contextlib.suppress(EOFError, OSError):
@@ -101,10 +116,7 @@ def _child(model: cp_model.CpModel, parameters: Any, out: Connection, control: C
 
     threading.Thread(target=listen, daemon=True).start()
     status = solver.solve(model, _Streamer(out))
-    solution: tuple[int, ...] = ()
-    if status in (cp_model.OPTIMAL, cp_model.FEASIBLE):
-        solution = tuple(solver.response_proto.solution)
-    out.send(("done", int(status), solver.objective_value, solver.best_objective_bound, solution))
+    out.send(("done", *_answer(solver, status)))
     out.close()
 
 
@@ -216,8 +228,7 @@ def solve_here(
 ) -> CpOutcome:
     """CP-SAT in this process, stopped early on request (a watcher thread polls the stop
     request and calls ``stop_search``); only CP-SAT's own time limit holds."""
-    solver = cp_model.CpSolver()
-    solver.parameters.parse_text_format(str(parameters))
+    solver = _new_solver(parameters)
     finished = threading.Event()
 
     def watch() -> None:
@@ -234,11 +245,7 @@ def solve_here(
     finally:
         finished.set()
         watcher.join()
-    solution: tuple[int, ...] = ()
-    if status in (cp_model.OPTIMAL, cp_model.FEASIBLE):
-        solution = tuple(solver.response_proto.solution)
-    return CpOutcome(int(status), solver.objective_value, solver.best_objective_bound, solution,
-                     False, time.monotonic() - t0)  # fmt: skip
+    return CpOutcome(*_answer(solver, status), False, time.monotonic() - t0)
 
 
 class _Relay(cp_model.CpSolverSolutionCallback):
