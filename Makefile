@@ -16,9 +16,10 @@ $(STAMP): pyproject.toml
 	# torch first: a bare torch requirement would otherwise pull a multi-GB CUDA build.
 	$(BIN)/python -m pip install --quiet "$(TORCH_SPEC)"
 	$(BIN)/python -m pip install --quiet -e ".[dev]"
-	# numba compiles the simulator's kernels once into its on-disk cache, here at install
-	# time, so that no solve spends its time limit compiling.
+	# numba compiles the simulator's kernels (and the policy head's) once into its on-disk
+	# cache, here at install time, so that no solve spends its time limit compiling.
 	$(BIN)/python -c "import rl; rl.warm_up()"
+	$(BIN)/python -c "from rl.agents.head_kernel import warm_up; warm_up()"
 	$(BIN)/planner bound instances/tiny.json --time-limit 1 > /dev/null
 	@rm -f $(VENV)/.stamp-*
 	@touch $@

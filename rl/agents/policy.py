@@ -38,12 +38,16 @@ The Gaussian's mean comes from one of three heads (``actor_head``; :mod:`rl.agen
   episodes where the teacher collided once.
 * ``"mlp"``: a linear layer on the actor's latent (SB3's head; the discrete actors and the
   earlier shipped continuous policies).
+
+On the CPU the pointer heads run as compiled kernels with a hand-written backward pass
+(:mod:`rl.agents.head_kernel`; the torch functions of :mod:`rl.agents.heads` define them and
+run elsewhere): their ~90 small tensor operations cost more than the actor's MLP did.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import torch as th
@@ -53,9 +57,11 @@ from stable_baselines3.common.policies import ActorCriticPolicy
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from stable_baselines3.common.type_aliases import PyTorchObs
 from torch import nn
+from torch.nn import functional as F
 
 from rl.agents.files import policy_path, read_sidecar, sidecar_options
-from rl.agents.heads import head_size, pointer_mean
+from rl.agents.head_kernel import pointer_mean_compiled
+from rl.agents.heads import head_size
 from rl.agents.numpy_actor import POINTER_TURNS_DEG, categorical_action, gaussian_action
 from rl.agents.turns import TURN_FEATURES, TurnGeometry
 from rl.sim.config import EnvOptions
@@ -79,10 +85,26 @@ class SliceExtractor(BaseFeaturesExtractor):
         return observations[:, self.start : self.stop]
 
 
-def _mlp(n_in: int, hidden: int) -> nn.Sequential:
-    return nn.Sequential(
-        nn.LayerNorm(n_in), nn.Linear(n_in, hidden), nn.Tanh(), nn.Linear(hidden, hidden), nn.Tanh()
-    )
+class TanhMLP(nn.Sequential):
+    """LayerNorm, then two tanh layers (``Sequential`` indices 0-4, as the saved policies
+    name them). The forward pass calls the functional operations on the layers' weights: the
+    same operations and bits as running the six modules, without five module calls (a tenth
+    of a 32-row rollout forward pass)."""
+
+    def __init__(self, n_in: int, hidden: int) -> None:
+        super().__init__(nn.LayerNorm(n_in), nn.Linear(n_in, hidden), nn.Tanh(),
+                         nn.Linear(hidden, hidden), nn.Tanh())  # fmt: skip
+
+    def forward(self, x: th.Tensor) -> th.Tensor:
+        """Network forward pass (see the class docstring)."""
+        norm, first, second = (
+            cast(nn.LayerNorm, self[0]),
+            cast(nn.Linear, self[1]),
+            cast(nn.Linear, self[3]),
+        )
+        x = F.layer_norm(x, norm.normalized_shape, norm.weight, norm.bias, norm.eps)
+        x = th.tanh(F.linear(x, first.weight, first.bias))
+        return th.tanh(F.linear(x, second.weight, second.bias))
 
 
 class ActorCriticNets(nn.Module):
@@ -90,8 +112,8 @@ class ActorCriticNets(nn.Module):
 
     def __init__(self, actor_in: int, critic_in: int, hidden: int, critic_hidden: int) -> None:
         super().__init__()
-        self.policy_net = _mlp(actor_in, hidden)
-        self.value_net = _mlp(critic_in, critic_hidden)
+        self.policy_net = TanhMLP(actor_in, hidden)
+        self.value_net = TanhMLP(critic_in, critic_hidden)
         self.latent_dim_pi = hidden
         self.latent_dim_vf = critic_hidden
 
@@ -222,8 +244,8 @@ class MappoPolicy(ActorCriticPolicy):
         """Gaussian means (continuous) or masked logits (discrete) of the actor's latent."""
         out = self.action_net(latent_pi)
         if self.pointer:
-            return pointer_mean(out, obs, self.k_customers, self.turns_deg, self.turn_geometry,
-                                self.gap_weights)  # fmt: skip
+            return pointer_mean_compiled(out, obs, self.k_customers, self.turns_deg,
+                                         self.turn_geometry, self.gap_weights)  # fmt: skip
         if self.use_mask and not self.continuous:
             mask = obs[:, self.local_dim - self.n_actions : self.local_dim] > 0.5
             out = th.where(mask, out, th.full_like(out, _NEG))
@@ -238,14 +260,19 @@ class MappoPolicy(ActorCriticPolicy):
     def forward(
         self, obs: th.Tensor, deterministic: bool = False
     ) -> tuple[th.Tensor, th.Tensor, th.Tensor]:
-        """Network forward pass (see the class docstring)."""
-        obs = obs.float()
-        latent_pi = self.mlp_extractor.forward_actor(self.pi_features_extractor(obs))
-        latent_vf = self.mlp_extractor.forward_critic(self.vf_features_extractor(obs))
-        values = self.value_net(latent_vf)
-        dist = self._masked_dist(latent_pi, obs)
-        actions = dist.get_actions(deterministic=deterministic)
-        return actions, values, dist.log_prob(actions)
+        """Actions, values and log-probabilities of ``obs`` (PPO's rollout step).
+
+        SB3 calls this under ``no_grad``, and its results go to numpy; inference mode then
+        also skips autograd's version counters and view tracking (a tenth of a 32-row pass).
+        """
+        with th.inference_mode(not th.is_grad_enabled()):
+            obs = obs.float()
+            latent_pi = self.mlp_extractor.forward_actor(self.pi_features_extractor(obs))
+            latent_vf = self.mlp_extractor.forward_critic(self.vf_features_extractor(obs))
+            values = self.value_net(latent_vf)
+            dist = self._masked_dist(latent_pi, obs)
+            actions = dist.get_actions(deterministic=deterministic)
+            return actions, values, dist.log_prob(actions)
 
     def evaluate_actions(
         self, obs: PyTorchObs, actions: th.Tensor
