@@ -21,12 +21,18 @@ UTC times, every rate) to FILE, a JSON list.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
+import os
+import platform
 import statistics
+import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
+
+import torch as th
 
 from rl.sim.config import ACTION_SETS, EnvOptions
 from rl.training.train import TrainConfig, train
@@ -49,6 +55,28 @@ def run(
         t0 = time.perf_counter()
         res = train(cfg)
         return res.timesteps, time.perf_counter() - t0
+
+
+def _commit() -> str:
+    """The commit of the code that ran (``+`` when the tree had changes)."""
+    root = Path(__file__).resolve().parents[1]
+    git = ["git", "-C", str(root)]
+    head = subprocess.run([*git, "rev-parse", "--short", "HEAD"], capture_output=True,
+                          text=True, check=False).stdout.strip()  # fmt: skip
+    dirty = subprocess.run([*git, "status", "--porcelain", "--untracked-files=no"],
+                           capture_output=True, text=True, check=False).stdout.strip()  # fmt: skip
+    return head + ("+" if dirty else "")
+
+
+def _machine() -> str:
+    """CPU model and core count, as /proc/cpuinfo names them."""
+    model = platform.processor() or platform.machine()
+    with contextlib.suppress(OSError):
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+                break
+    return f"{model}, {os.cpu_count()} cores, torch {th.__version__}"
 
 
 def main() -> None:
@@ -79,6 +107,7 @@ def main() -> None:
               f"{args.timesteps} agent-steps)")  # fmt: skip
     if args.json is not None:
         record = {"command": " ".join(["benchmarks/bench_ppo.py", *sys.argv[1:]]),
+                  "commit": _commit(), "machine": _machine(),
                   "date": time.strftime("%Y-%m-%d", time.gmtime()),
                   "utc": f"{start}-{time.strftime('%H:%M:%S', time.gmtime())}",
                   "actor": args.actor, "update_threads": args.update_threads,
