@@ -334,7 +334,9 @@ def pointer_mean_compiled(
             raise ValueError(f"observations of {obs.shape[1]} entries have no {need}")
     spec = _spec(k, turns, geometry, use_geo)
     gap_w = gap_weights if use_geo and gap_weights is not None else _NO_GAP_WEIGHTS
-    out: th.Tensor = _PointerHead.apply(head, obs.to(head.dtype), gap_w, spec)
+    # contiguous rows: one compiled version (the one make setup caches) for every caller
+    rows = obs.to(head.dtype).contiguous()
+    out: th.Tensor = _PointerHead.apply(head.contiguous(), rows, gap_w, spec)
     return out
 
 
