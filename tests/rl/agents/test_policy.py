@@ -7,7 +7,7 @@ import pytest
 import torch as th
 from stable_baselines3 import PPO
 
-from rl.agents.policy import LOG_STD_INIT, MappoPolicy, SharedPolicy
+from rl.agents.policy import LOG_STD_INIT, MappoPolicy, SharedPolicy, TanhMLP
 from rl.envs.vec_env import DroneVecEnv
 from rl.sim.config import PAPER_SCENARIOS, EnvOptions
 from rl.sim.observations import local_size
@@ -122,3 +122,27 @@ def test_continuous_actions_are_clipped_to_the_box() -> None:
     assert not np.allclose(sampled[:, 1], -0.25)  # really sampled
     shared.seed(3)
     assert np.array_equal(shared.act(obs, deterministic=False), sampled)  # seeded
+
+
+def test_the_mlp_computes_the_bits_of_its_six_modules_and_keeps_their_names() -> None:
+    th.manual_seed(0)
+    mlp = TanhMLP(90, 64)
+    x = th.randn(32, 90)
+    x.requires_grad_()
+    modules = th.nn.Sequential.forward(mlp, x)  # the layers one after the other
+    assert th.equal(mlp(x), modules)
+    (g_fast,) = th.autograd.grad(mlp(x).sum(), x)
+    (g_modules,) = th.autograd.grad(th.nn.Sequential.forward(mlp, x).sum(), x)
+    assert th.equal(g_fast, g_modules)
+    assert list(mlp.state_dict()) == ["0.weight", "0.bias", "1.weight", "1.bias", "3.weight",
+                                      "3.bias"]  # fmt: skip
+
+
+def test_the_rollout_pass_runs_in_inference_mode_and_the_update_pass_does_not() -> None:
+    model = _model("central")
+    obs = th.as_tensor(np.zeros((3, model.observation_space.shape[0]), np.float32))
+    with th.no_grad():
+        actions, values, _ = model.policy(obs)
+    assert actions.is_inference() and values.is_inference()
+    values, log_prob, _ = model.policy.evaluate_actions(obs, actions.clone())
+    assert not values.is_inference() and values.requires_grad and log_prob.requires_grad
