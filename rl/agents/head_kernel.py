@@ -33,10 +33,9 @@ from numba import njit
 
 from rl.agents.heads import pointer_mean
 from rl.agents.numpy_actor import HEADING_SOFTNESS, POINTER_TURNS_DEG
-from rl.agents.turns import TurnGeometry, neighbour_block
+from rl.agents.turns import FAR_GAP, TurnGeometry, neighbour_block, turn_cos_sin_np
 from rl.sim.observations import CARRYING, PER_CUSTOMER, PER_DRONE, SELF, TRUCK, VELOCITY
 
-_FAR = 1e3
 #: Observation layout the kernel reads: passed as arguments (numba freezes globals into its
 #: on-disk cache, which a change in :mod:`rl.sim.observations` would not invalidate).
 _LAYOUT = np.array([SELF, TRUCK, PER_CUSTOMER, CARRYING, PER_DRONE, VELOCITY], dtype=np.int64)
@@ -110,6 +109,7 @@ def _forward_rows(
     its closest neighbour ``nearest`` (-1: none)."""
     n_opt, n_turns, pd = 2 + k, len(cos), lay[4]
     m, step, collision, proximity, soft = int(geo[0]), geo[1], geo[2], geo[3], geo[4]
+    far = geo[5]
     base = lay[0] + lay[1] + lay[2] * k
     near, sharp = 1.25 * collision, 0.1 * collision
     live = np.empty(n_opt, dtype=np.bool_)
@@ -138,7 +138,7 @@ def _forward_rows(
             if use_geo:
                 sx = (cos[t] * ux - sin[t] * uy) * step
                 sy = (sin[t] * ux + cos[t] * uy) * step
-                gap2, nearest[b, t] = _FAR * _FAR, -1
+                gap2, nearest[b, t] = far * far, -1
                 for n in range(m):
                     if o[base + pd * n] > 0.5:
                         g2 = _closest(o, n, base, lay, sx, sy, step)[0]
@@ -249,7 +249,8 @@ class _Spec(NamedTuple):
     k: int
     cos: np.ndarray
     sin: np.ndarray
-    #: ``(m_drones, step, collision, proximity, heading softness)``
+    #: ``(m_drones, step, collision, proximity, heading softness, the gap of an absent
+    #: neighbour)``: arguments, not globals, which numba would freeze into its cache
     geo: np.ndarray
     use_geo: bool
 
@@ -258,13 +259,13 @@ class _Spec(NamedTuple):
 def _spec(
     k: int, turns_deg: tuple[float, ...], geometry: TurnGeometry | None, use_geo: bool
 ) -> _Spec:
-    angles = np.deg2rad(np.asarray(turns_deg, dtype=np.float64))
+    cos, sin = turn_cos_sin_np(turns_deg, "float64")
     if use_geo and geometry is not None:
         geo = np.array([geometry.m_drones, geometry.step, geometry.collision,
-                        geometry.proximity, HEADING_SOFTNESS])  # fmt: skip
+                        geometry.proximity, HEADING_SOFTNESS, FAR_GAP])  # fmt: skip
     else:
-        geo = np.array([0.0, 1.0, 1.0, 1.0, HEADING_SOFTNESS])
-    return _Spec(k, np.cos(angles), np.sin(angles), geo, use_geo)
+        geo = np.array([0.0, 1.0, 1.0, 1.0, HEADING_SOFTNESS, FAR_GAP])
+    return _Spec(k, cos, sin, geo, use_geo)
 
 
 #: The gap weights of a head without turn features (never read by the kernel).

@@ -25,7 +25,7 @@ from typing import Any
 import torch as th
 
 from rl.agents.numpy_actor import HEADING_SOFTNESS
-from rl.agents.turns import TurnGeometry, neighbour_block
+from rl.agents.turns import FAR_GAP, TurnGeometry, neighbour_block
 from rl.sim.observations import CARRYING, PER_CUSTOMER, PER_DRONE, SELF, TRUCK, VELOCITY
 
 _NEG = -1e8
@@ -75,7 +75,7 @@ def turn_features(
     t = th.clamp(-(d0x * dvx + d0y * dvy) / den, 0.0, 1.0)
     gx, gy = d0x + t * dvx, d0y + t * dvy
     gap = th.sqrt(gx * gx + gy * gy + 1e-12)
-    gap = th.where(blk[:, None, :, 0] > 0.5, gap, th.full_like(gap, 1e3)).min(dim=2).values
+    gap = th.where(blk[:, None, :, 0] > 0.5, gap, th.full_like(gap, FAR_GAP)).min(dim=2).values
     near = 1.25 * geo.collision
     return th.stack([th.relu(1.0 - gap / near), th.sigmoid((near - gap) / (0.1 * geo.collision)),
                      th.relu(1.0 - gap / geo.proximity)], dim=-1)  # fmt: skip

@@ -25,7 +25,7 @@ from rl.sim.observations import DRONE_OFFSET_KM, PER_CUSTOMER, PER_DRONE, SELF, 
 #: Features per turn (see the module docstring).
 TURN_FEATURES = 3
 #: The gap (in offset units) that absent neighbour slots count as: far beyond any radius.
-_FAR = 1e3
+FAR_GAP = 1e3
 
 
 @dataclass(frozen=True)
@@ -104,7 +104,7 @@ def turn_features_np(
     t = np.clip(-(d0x * dvx + d0y * dvy) / den, real(0.0), real(1.0))
     gx, gy = d0x + t * dvx, d0y + t * dvy
     gap = np.sqrt(gx * gx + gy * gy + real(1e-12))
-    gap = np.where(blk[:, None, :, 0] > 0.5, gap, real(_FAR)).min(axis=2)
+    gap = np.where(blk[:, None, :, 0] > 0.5, gap, real(FAR_GAP)).min(axis=2)
     return _features_np(gap, geo)
 
 
