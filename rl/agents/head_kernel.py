@@ -99,7 +99,8 @@ def _directions(o: Any, k: int, lay: Any, dx: Any, dy: Any, live: Any) -> None:
         live[j] = o[carrying] > 0.5 and o[c] > 0.5
 
 
-@njit(cache=True)
+# nogil: PPO's update runs the actor's pass beside the critic's (rl.training.ppo)
+@njit(cache=True, nogil=True)
 def _forward_rows(
     head: Any, obs: Any, k: int, lay: Any, cos: Any, sin: Any, geo: Any, gap_w: Any,
     use_geo: bool, mean: Any, w: Any, q: Any, best: Any, sharp_f: Any, nearest: Any,
@@ -166,7 +167,7 @@ def _forward_rows(
         mean[b, 1] = (1.0 - w[b, 0]) * ay / norm
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _backward_rows(
     head: Any, obs: Any, k: int, lay: Any, cos: Any, sin: Any, geo: Any, gap_w: Any,
     use_geo: bool, grad_mean: Any, w: Any, q: Any, best: Any, sharp_f: Any, nearest: Any,

@@ -46,6 +46,7 @@ run elsewhere): their ~90 small tensor operations cost more than the actor's MLP
 
 from __future__ import annotations
 
+from concurrent.futures import Executor
 from pathlib import Path
 from typing import Any, cast
 
@@ -62,6 +63,7 @@ from torch.nn import functional as F
 from rl.agents.files import policy_path, read_sidecar, sidecar_options
 from rl.agents.head_kernel import pointer_mean_compiled
 from rl.agents.heads import head_size
+from rl.agents.norm_linear import norm_linear
 from rl.agents.numpy_actor import POINTER_TURNS_DEG, categorical_action, gaussian_action
 from rl.agents.turns import TURN_FEATURES, TurnGeometry
 from rl.sim.config import EnvOptions
@@ -89,7 +91,15 @@ class TanhMLP(nn.Sequential):
     """LayerNorm, then two tanh layers (``Sequential`` indices 0-4, as the saved policies
     name them). The forward pass calls the functional operations on the layers' weights: the
     same operations and bits as running the six modules, without five module calls (a tenth
-    of a 32-row rollout forward pass)."""
+    of a 32-row rollout forward pass).
+
+    With :attr:`backward_helper` set (PPO's update, :mod:`rl.training.ppo`), the first
+    layer's weight gradient is computed on that executor's thread
+    (:func:`rl.agents.norm_linear.norm_linear`; same bits).
+    """
+
+    #: An executor for the first layer's weight gradient (None: autograd's own pass).
+    backward_helper: Executor | None = None
 
     def __init__(self, n_in: int, hidden: int) -> None:
         super().__init__(nn.LayerNorm(n_in), nn.Linear(n_in, hidden), nn.Tanh(),
@@ -102,8 +112,7 @@ class TanhMLP(nn.Sequential):
             cast(nn.Linear, self[1]),
             cast(nn.Linear, self[3]),
         )
-        x = F.layer_norm(x, norm.normalized_shape, norm.weight, norm.bias, norm.eps)
-        x = th.tanh(F.linear(x, first.weight, first.bias))
+        x = th.tanh(norm_linear(x, norm, first, self.backward_helper))
         return th.tanh(F.linear(x, second.weight, second.bias))
 
 
@@ -274,16 +283,36 @@ class MappoPolicy(ActorCriticPolicy):
             actions = dist.get_actions(deterministic=deterministic)
             return actions, values, dist.log_prob(actions)
 
+    def sample_actions(self, obs: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
+        """Sampled actions and their log-probabilities, without the critic: PPO's rollout
+        step when the values are computed once per rollout (:mod:`rl.training.ppo`).
+
+        The same operations, in the same order, as :meth:`forward`'s actor part, so the
+        actions and the random stream are the ones :meth:`forward` would give.
+        """
+        with th.inference_mode(not th.is_grad_enabled()):
+            obs = obs.float()
+            latent_pi = self.mlp_extractor.forward_actor(self.pi_features_extractor(obs))
+            dist = self._masked_dist(latent_pi, obs)
+            actions = dist.get_actions()
+            return actions, dist.log_prob(actions)
+
     def evaluate_actions(
         self, obs: PyTorchObs, actions: th.Tensor
     ) -> tuple[th.Tensor, th.Tensor, th.Tensor | None]:
         """Values, log-probabilities and entropy with the action mask applied."""
+        log_prob, entropy = self.actor_log_prob(obs, actions)
+        return self.predict_values(obs), log_prob, entropy
+
+    def actor_log_prob(
+        self, obs: PyTorchObs, actions: th.Tensor
+    ) -> tuple[th.Tensor, th.Tensor | None]:
+        """:meth:`evaluate_actions` without the critic: log-probabilities and entropy."""
         assert isinstance(obs, th.Tensor)
         obs = obs.float()
         latent_pi = self.mlp_extractor.forward_actor(self.pi_features_extractor(obs))
-        latent_vf = self.mlp_extractor.forward_critic(self.vf_features_extractor(obs))
         dist = self._masked_dist(latent_pi, obs)
-        return self.value_net(latent_vf), dist.log_prob(actions), dist.entropy()
+        return dist.log_prob(actions), dist.entropy()
 
     def get_distribution(self, obs: PyTorchObs) -> Distribution:
         """The masked action distribution from the local part only."""

@@ -12,19 +12,19 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
-from stable_baselines3 import PPO
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
 from planner.model.errors import InputError
 from rl.agents.policy import MappoPolicy
 from rl.training.curves import History, load_history
+from rl.training.ppo import SharedPPO
 
 CHECKPOINT_DIR = "checkpoint"
 #: The run's sidecar (written by :func:`rl.training.train.train`), read back on resume.
 SIDECAR_FILE = "policy.json"
 
 
-def save_checkpoint(model: PPO, out: Path, wall_s: float | None = None) -> None:
+def save_checkpoint(model: SharedPPO, out: Path, wall_s: float | None = None) -> None:
     """Model, VecNormalize statistics and the step count under ``out/checkpoint``."""
     ck = out / CHECKPOINT_DIR
     ck.mkdir(parents=True, exist_ok=True)
@@ -43,7 +43,7 @@ class Resumed:
     """A run loaded back from its checkpoint."""
 
     env: VecNormalize
-    model: PPO
+    model: SharedPPO
     history: History
     #: Wall time of the earlier sessions (s).
     prior_wall_s: float
@@ -63,7 +63,7 @@ def resume(out: Path, venv: VecEnv, device: str = "cpu") -> Resumed:
     if not (ck / "model.zip").exists():
         raise InputError("no checkpoint to resume from", field="resume", id=str(ck))
     env = VecNormalize.load(str(ck / "vecnormalize.pkl"), venv)
-    model = PPO.load(
+    model = SharedPPO.load(
         ck / "model.zip", env=env, device=device, custom_objects={"policy_class": MappoPolicy}
     )
     state = json.loads((ck / "state.json").read_text())

@@ -3,8 +3,10 @@
 Every drone of every env copy is one slot of :class:`rl.envs.vec_env.DroneVecEnv`; one shared
 :class:`rl.agents.policy.MappoPolicy` flies them all: a diagonal Gaussian over the velocity
 command with continuous actions (the default, ``EnvOptions(actions="continuous")``), a
-masked categorical with the compass action sets. ``device`` is handed to SB3's PPO (which
-falls back to the CPU when ``"cuda"`` sees no GPU). Rewards are normalised with SB3's
+masked categorical with the compass action sets. The algorithm is SB3's PPO, run by
+:class:`rl.training.ppo.SharedPPO` (the critic once per rollout, the actor's and critic's
+update passes side by side; same parameters). ``device`` is handed to it (SB3 falls back to
+the CPU when ``"cuda"`` sees no GPU). Rewards are normalised with SB3's
 ``VecNormalize(norm_reward=True)`` as in the paper (observations are already scaled and are
 left as they are, so a trained policy needs no statistics to act). ``timesteps`` counts
 agent-steps (slot steps), the unit SB3 reports.
@@ -27,7 +29,6 @@ from pathlib import Path
 from typing import Any
 
 import torch as th
-from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import VecNormalize
 
@@ -44,6 +45,7 @@ from rl.training.checkpoints import SIDECAR_FILE, resume, save_checkpoint
 from rl.training.curves import History, curve_point, new_history, plot_curve, save_history
 from rl.training.display import TrainDisplay
 from rl.training.imitation import freeze_actor, warm_start
+from rl.training.ppo import SharedPPO
 
 __all__ = [
     "MIXED_VARIANT",
@@ -206,7 +208,7 @@ class _Monitor(BaseCallback):
         n = self.num_timesteps
         if self.cfg.eval_every > 0 and n >= self._next_eval:
             self._next_eval += self.cfg.eval_every
-            assert isinstance(self.model, PPO)
+            assert isinstance(self.model, SharedPPO)
             for row in _evaluate(self.model, self.cfg, self.cfg.eval_episodes):
                 row["timesteps"] = n
                 self.history["evaluations"].append(row)
@@ -215,7 +217,7 @@ class _Monitor(BaseCallback):
                 self.logger.record(pre + "delivered_pct", row["delivered_pct"])
         if self.cfg.checkpoint_every > 0 and n >= self._next_ckpt:
             self._next_ckpt += self.cfg.checkpoint_every
-            assert isinstance(self.model, PPO)
+            assert isinstance(self.model, SharedPPO)
             save_checkpoint(self.model, self.out)
         return True
 
@@ -248,7 +250,7 @@ class _Monitor(BaseCallback):
             self.display = None
 
 
-def _evaluate(model: PPO, cfg: TrainConfig, episodes: int) -> list[dict[str, Any]]:
+def _evaluate(model: SharedPPO, cfg: TrainConfig, episodes: int) -> list[dict[str, Any]]:
     assert isinstance(model.policy, MappoPolicy)
     pol = SharedPolicy(model.policy, cfg.options)
     rows = []
@@ -292,9 +294,9 @@ def _turn_geometry(cfg: TrainConfig) -> tuple[float, float, float, float] | None
     return TurnGeometry.of(cfg.options, speeds.pop()).as_tuple()
 
 
-def _new_model(cfg: TrainConfig, env: VecNormalize, out: Path) -> PPO:
+def _new_model(cfg: TrainConfig, env: VecNormalize, out: Path) -> SharedPPO:
     """A fresh PPO with the shared MAPPO/IPPO policy and ``cfg``'s hyperparameters."""
-    return PPO(
+    return SharedPPO(
         MappoPolicy,
         env,
         n_steps=cfg.n_steps,
@@ -327,7 +329,9 @@ def _new_model(cfg: TrainConfig, env: VecNormalize, out: Path) -> PPO:
     )
 
 
-def _warm_start(model: PPO, cfg: TrainConfig, copies: list[Scenario], history: History) -> None:
+def _warm_start(
+    model: SharedPPO, cfg: TrainConfig, copies: list[Scenario], history: History
+) -> None:
     """Imitation before PPO and the critic-only start (both off by default)."""
     assert isinstance(model.policy, MappoPolicy)
     start = time.perf_counter()
@@ -346,10 +350,10 @@ def _warm_start(model: PPO, cfg: TrainConfig, copies: list[Scenario], history: H
         freeze_actor(model.policy, True)
 
 
-def _learn(model: PPO, cfg: TrainConfig, out: Path, history: History) -> tuple[float, bool]:
+def _learn(model: SharedPPO, cfg: TrainConfig, out: Path, history: History) -> tuple[float, bool]:
     """Train up to ``cfg.timesteps``; ``(wall s of this session, interrupted by Ctrl-C)``."""
     remaining = max(0, cfg.timesteps - int(model.num_timesteps))
-    _thread_the_update(model, cfg.update_threads)
+    model.update_threads = cfg.update_threads
     start = time.perf_counter()
     try:
         if remaining:
@@ -365,25 +369,9 @@ def _learn(model: PPO, cfg: TrainConfig, out: Path, history: History) -> tuple[f
     return time.perf_counter() - start, False
 
 
-def _thread_the_update(model: PPO, threads: int) -> None:
-    """Run ``model``'s update phase on ``threads`` torch threads, its rollouts on one."""
-    if threads == 1:
-        return
-    update = model.train
-
-    def threaded_update() -> None:
-        th.set_num_threads(threads)
-        try:
-            update()
-        finally:
-            th.set_num_threads(1)
-
-    model.train = threaded_update  # type: ignore[method-assign]
-
-
 def _sidecar(
     cfg: TrainConfig,
-    model: PPO,
+    model: SharedPPO,
     slots: int,
     wall: float,
     interrupted: bool,

@@ -8,12 +8,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import rl.training.train
 from planner.model.errors import InputError
 from rl.agents.policy import load_policy
 from rl.sim.config import EnvOptions
 from rl.sim.observations import local_size
 from rl.training.curves import plot_curve
+from rl.training.ppo import SharedPPO
 from rl.training.train import TrainConfig, train
 
 
@@ -64,19 +64,19 @@ def test_train_save_load_resume(tmp_path: Path, actions: str) -> None:
 
 
 def test_ctrl_c_saves_checkpoint(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    real_learn = rl.training.train.PPO.learn
+    real_learn = SharedPPO.learn
 
     def interrupted(self: object, *args: object, **kwargs: object) -> None:
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(rl.training.train.PPO, "learn", interrupted)
+    monkeypatch.setattr(SharedPPO, "learn", interrupted)
     out = tmp_path / "run"
     res = train(_cfg(out, 2048, final_eval_episodes=0))
     assert res.interrupted
     assert (out / "checkpoint" / "model.zip").exists()
     meta = json.loads((out / "policy.json").read_text())
     assert meta["interrupted"] is True and meta["options"]["actions"] == "continuous"
-    monkeypatch.setattr(rl.training.train.PPO, "learn", real_learn)
+    monkeypatch.setattr(SharedPPO, "learn", real_learn)
     again = train(_cfg(out, 1024, resume=True, final_eval_episodes=0))  # resumes the Box run
     assert again.timesteps == 2048 and not again.interrupted  # one rollout of 32 x 64
 
@@ -181,13 +181,13 @@ def test_update_threads_run_the_update_on_them_and_stay_seeded(
     import torch as th
 
     seen: list[int] = []
-    real_update = rl.training.train.PPO.train
+    real_update = SharedPPO._update
 
-    def recording_update(self: rl.training.train.PPO) -> None:
+    def recording_update(self: SharedPPO, pool: object) -> None:
         seen.append(th.get_num_threads())
-        real_update(self)
+        real_update(self, pool)  # type: ignore[arg-type]
 
-    monkeypatch.setattr(rl.training.train.PPO, "train", recording_update)
+    monkeypatch.setattr(SharedPPO, "_update", recording_update)
 
     def once(out: Path) -> list[np.ndarray]:
         cfg = _cfg(out, 512, seed=3, n_steps=16, batch_size=256, eval_every=0,
