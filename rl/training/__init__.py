@@ -1,8 +1,8 @@
 """Training the shared policy: the PPO loop, its checkpoints, resume and learning curves.
 
 ``train`` (the loop, :func:`~.train.train`), ``ppo`` (:class:`~.ppo.SharedPPO`, SB3's PPO
-with the critic once per rollout and the update's two passes side by side), ``checkpoints`` (save and resume) and
-``curves`` (``curve.json`` and :func:`~.curves.plot_curve`).
+with the critic once per rollout and the update's two passes side by side), ``checkpoints``
+(save and resume) and ``curves`` (``curve.json`` and :func:`~.curves.plot_curve`).
 
 May import: :mod:`rl.sim`, :mod:`rl.envs`, :mod:`rl.agents`, :mod:`rl.evaluation`.
 """
