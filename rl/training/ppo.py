@@ -6,8 +6,9 @@ the 2-core CPU (docs/rl.md section 7):
 * **The rollout's values once per rollout.** SB3's ``collect_rollouts`` runs the actor *and*
   the critic at every environment step on the step's few rows (32 on paper-s), although
   acting needs only the actor; the values are read when the rollout is complete. Here each
-  step runs the actor alone (:meth:`rl.agents.policy.MappoPolicy.sample_actions`), and the
-  critic's hidden layers run once over the whole buffer at the end.
+  step runs the actor alone (:meth:`rl.agents.policy.MappoPolicy.sample_actions`), and a
+  helper thread runs the critic on the finished steps, 32 steps' rows in one pass, while
+  the rollout goes on (:class:`_DeferredValues`).
 * **The update's two passes side by side.** The actor's and the critic's parameters are
   disjoint (``share_features_extractor=False``), so the gradient of PPO's loss is the
   actor's loss's gradient plus the critic's. With ``update_threads == 1`` (the default) each
@@ -29,7 +30,7 @@ matrix-vector product, whose bits depend on the number of rows) still runs step 
 
 from __future__ import annotations
 
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import Future, ThreadPoolExecutor
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -47,6 +48,8 @@ from rl.agents.policy import MappoPolicy, TanhMLP
 
 #: Rows a step from which the hidden layers' products give the same bits on all rows at once.
 _BATCHED_ROWS = 4
+#: Steps of a rollout whose critic values the helper thread computes in one pass.
+_CHUNK_STEPS = 32
 
 
 class SharedPPO(PPO):
@@ -63,8 +66,8 @@ class SharedPPO(PPO):
         rollout_buffer: RolloutBuffer,
         n_rollout_steps: int,
     ) -> bool:
-        """SB3's loop (``OnPolicyAlgorithm.collect_rollouts``) with the critic deferred to
-        the end of the rollout; see the module docstring."""
+        """SB3's loop (``OnPolicyAlgorithm.collect_rollouts``) with the critic deferred;
+        see the module docstring."""
         policy = self.policy
         assert isinstance(policy, MappoPolicy) and not self.use_sde
         assert self._last_obs is not None, "No previous observation was provided"
@@ -74,58 +77,41 @@ class SharedPPO(PPO):
         callback.on_rollout_start()
         box = isinstance(self.action_space, spaces.Box)
         placeholder = th.zeros(env.num_envs)  # the values, filled in at the end
-        while n_steps < n_rollout_steps:
-            with th.no_grad():
-                obs_tensor = obs_as_tensor(self._last_obs, self.device)  # type: ignore[arg-type]
-                assert isinstance(obs_tensor, th.Tensor)
-                actions_t, log_probs = policy.sample_actions(obs_tensor)
-            actions = actions_t.cpu().numpy()
-            clipped = actions
-            if box:
-                low, high = self.action_space.low, self.action_space.high  # type: ignore[attr-defined]
-                clipped = np.clip(actions, low, high)
-            new_obs, rewards, dones, infos = env.step(clipped)
-            self.num_timesteps += env.num_envs
-            callback.update_locals(locals())
-            if not callback.on_step():
-                return False
-            self._update_info_buffer(infos, dones)
-            n_steps += 1
-            if not box:
-                actions = actions.reshape(-1, 1)
-            self._bootstrap_time_limits(rewards, dones, infos)
-            rollout_buffer.add(self._last_obs, actions, rewards,  # type: ignore[arg-type]
-                               self._last_episode_starts, placeholder,  # type: ignore[arg-type]
-                               log_probs)  # fmt: skip
-            self._last_obs = new_obs  # type: ignore[assignment]
-            self._last_episode_starts = dones
+        with _one_thread() as pool:
+            critic = _DeferredValues(policy, rollout_buffer.observations, pool)
+            while n_steps < n_rollout_steps:
+                with th.no_grad():
+                    obs_tensor = obs_as_tensor(self._last_obs, self.device)  # type: ignore[arg-type]
+                    assert isinstance(obs_tensor, th.Tensor)
+                    actions_t, log_probs = policy.sample_actions(obs_tensor)
+                actions = actions_t.cpu().numpy()
+                clipped = actions
+                if box:
+                    low, high = self.action_space.low, self.action_space.high  # type: ignore[attr-defined]
+                    clipped = np.clip(actions, low, high)
+                new_obs, rewards, dones, infos = env.step(clipped)
+                self.num_timesteps += env.num_envs
+                callback.update_locals(locals())
+                if not callback.on_step():
+                    return False
+                self._update_info_buffer(infos, dones)
+                n_steps += 1
+                if not box:
+                    actions = actions.reshape(-1, 1)
+                self._bootstrap_time_limits(rewards, dones, infos)
+                rollout_buffer.add(self._last_obs, actions, rewards,  # type: ignore[arg-type]
+                                   self._last_episode_starts, placeholder,  # type: ignore[arg-type]
+                                   log_probs)  # fmt: skip
+                critic.filled(n_steps)
+                self._last_obs = new_obs  # type: ignore[assignment]
+                self._last_episode_starts = dones
+            rollout_buffer.values[:] = critic.values(n_steps)
         with th.no_grad():
-            rollout_buffer.values[:] = self._rollout_values(rollout_buffer.observations)
             values = policy.predict_values(obs_as_tensor(new_obs, self.device))  # type: ignore[arg-type]
         rollout_buffer.compute_returns_and_advantage(last_values=values, dones=dones)
         callback.update_locals(locals())
         callback.on_rollout_end()
         return True
-
-    def _rollout_values(self, observations: np.ndarray) -> np.ndarray:
-        """The critic's values of a full buffer's ``(n_steps, n_envs, dim)`` observations.
-
-        The hidden layers run on all rows at once. The value layer (128 -> 1) runs on each
-        step's rows: a matrix-vector product's bits depend on the rows it is given (MKL
-        takes them four at a time and the rest one by one), and per step they are the ones
-        SB3's loop computes. Below 4 rows a step, the hidden layers' products take other
-        paths too, and the whole critic runs step by step.
-        """
-        policy = self.policy
-        assert isinstance(policy, MappoPolicy)
-        steps, envs = observations.shape[:2]
-        obs = th.as_tensor(observations, device=self.device)
-        if envs < _BATCHED_ROWS:
-            return np.stack([policy.predict_values(o).cpu().numpy().ravel() for o in obs])
-        flat = obs.reshape(steps * envs, -1).float()
-        latent = policy.mlp_extractor.forward_critic(policy.vf_features_extractor(flat))
-        latent = latent.reshape(steps, envs, -1)
-        return np.stack([policy.value_net(h).cpu().numpy().ravel() for h in latent])
 
     def _bootstrap_time_limits(self, rewards: np.ndarray, dones: np.ndarray,
                                infos: list[dict[str, Any]]) -> None:  # fmt: skip
@@ -252,6 +238,49 @@ class SharedPPO(PPO):
         self.logger.record("train/clip_range", clip_range)
         if clip_vf is not None:
             self.logger.record("train/clip_range_vf", clip_vf)
+
+
+class _DeferredValues:
+    """The rollout's critic values, computed on a helper thread while the rollout goes on.
+
+    Every :data:`_CHUNK_STEPS` steps the finished steps' rows go to the helper, which runs
+    the critic's hidden layers on them in one pass and its value layer (128 -> 1) on each
+    step's rows: a matrix-vector product's bits depend on the number of rows it is given
+    (MKL takes them four at a time, the rest one by one), and per step they are the ones
+    SB3's loop computes. Below :data:`_BATCHED_ROWS` rows a step the hidden layers'
+    products take other paths too, and the whole critic runs step by step.
+    """
+
+    def __init__(self, policy: MappoPolicy, observations: np.ndarray,
+                 helper: ThreadPoolExecutor) -> None:  # fmt: skip
+        self.policy, self.observations, self.helper = policy, observations, helper
+        self.batched = observations.shape[1] >= _BATCHED_ROWS
+        self.chunks: list[Future[np.ndarray]] = []
+        self.done = 0
+
+    def filled(self, n_steps: int) -> None:
+        """The buffer holds ``n_steps`` steps: hand a full chunk to the helper."""
+        if n_steps - self.done >= _CHUNK_STEPS:
+            self.chunks.append(self.helper.submit(self._chunk, self.done, n_steps))
+            self.done = n_steps
+
+    def values(self, n_steps: int) -> np.ndarray:
+        """``(n_steps, n_envs)`` values of the first ``n_steps`` steps."""
+        if n_steps > self.done:
+            self.chunks.append(self.helper.submit(self._chunk, self.done, n_steps))
+            self.done = n_steps
+        return np.concatenate([c.result() for c in self.chunks])
+
+    def _chunk(self, start: int, stop: int) -> np.ndarray:
+        policy = self.policy
+        with th.inference_mode():  # a new thread starts with gradients on
+            obs = th.as_tensor(self.observations[start:stop], device=policy.device)
+            if not self.batched:
+                return np.stack([policy.predict_values(o).cpu().numpy().ravel() for o in obs])
+            flat = obs.reshape(-1, obs.shape[-1]).float()
+            latent = policy.mlp_extractor.forward_critic(policy.vf_features_extractor(flat))
+            latent = latent.reshape(stop - start, obs.shape[1], -1)
+            return np.stack([policy.value_net(h).cpu().numpy().ravel() for h in latent])
 
 
 def _one_thread() -> ThreadPoolExecutor:
