@@ -291,7 +291,11 @@ def register(app: typer.Typer) -> None:
             int | None, typer.Option(help="imitation rounds, DAgger after the first (mappo, ippo)")
         ] = None,
         update_threads: Annotated[
-            int | None, typer.Option(help="torch threads of the PPO update (mappo, ippo)")
+            int | None,
+            typer.Option(
+                help="torch threads of each PPO update product (mappo, ippo; "
+                "1: actor and critic side by side)"
+            ),
         ] = None,
         assignment: Annotated[
             str, typer.Option(help="free (paper) | lpt: drones serve their LPT customers")

@@ -76,9 +76,11 @@ class TrainConfig:
     resume: bool = False
     #: torch device of SB3's PPO (``"cpu"``, ``"cuda"``, ``"auto"``).
     device: str = "cpu"
-    #: torch threads of PPO's update phase (the rollouts stay on one: the environment shares
-    #: the core). A run is reproducible for a given count, not across counts (the matrix
-    #: products split their sums differently).
+    #: torch threads of each product in PPO's update. 1 (the fastest on 2 cores): the
+    #: actor's and the critic's passes run side by side, one thread each, with the results
+    #: of one after the other (:class:`rl.training.ppo.SharedPPO`); N > 1: one pass at a
+    #: time on N threads. A run is reproducible for a given count, not across counts (the
+    #: products on N threads split their sums differently).
     update_threads: int = 1
     n_steps: int = 128
     batch_size: int = 1024
