@@ -16,7 +16,8 @@ the 2-core CPU (docs/rl.md section 7):
   calling thread runs the actor's, each on one torch thread, and the critic's first layer
   computes its weight's gradient on a third
   (:func:`rl.agents.norm_linear.norm_linear`). Then SB3's clipping and Adam step. With more
-  threads the passes run one after the other, their products on ``update_threads``.
+  threads, or on a GPU, the passes run one after the other (the products on
+  ``update_threads`` CPU threads).
 
 What stays as in SB3: the random stream, every loss and its log, the target-KL stop, the
 terminal-value bootstrap of time-limit ends (one row at a time, as SB3 does; a one-row
@@ -134,7 +135,9 @@ class SharedPPO(PPO):
         side when :attr:`update_threads` is 1 (see the module docstring)."""
         th.set_num_threads(self.update_threads)
         try:
-            if self.update_threads > 1:  # the products share the threads: one pass at a time
+            # more threads: the products share them, one pass at a time; a GPU runs the
+            # passes' kernels one after the other anyway
+            if self.update_threads > 1 or self.device.type != "cpu":
                 self._update(None)
                 return
             critic = self.policy.mlp_extractor.value_net  # type: ignore[union-attr]
