@@ -7,8 +7,9 @@ the 2-core CPU (docs/rl.md section 7):
   the critic at every environment step on the step's few rows (32 on paper-s), although
   acting needs only the actor; the values are read when the rollout is complete. Here each
   step runs the actor alone (:meth:`rl.agents.policy.MappoPolicy.sample_actions`), and a
-  helper thread runs the critic on the finished steps, 32 steps' rows in one pass, while
-  the rollout goes on (:class:`_DeferredValues`).
+  helper thread runs the critic on the finished steps, 32 steps' rows in one pass, and on
+  the terminal observations of time-limit ends (their bootstrap), while the rollout goes on
+  (:class:`_DeferredValues`).
 * **The update's two passes side by side.** The actor's and the critic's parameters are
   disjoint (``share_features_extractor=False``), so the gradient of PPO's loss is the
   actor's loss's gradient plus the critic's. With ``update_threads == 1`` (the default) each
@@ -17,7 +18,8 @@ the 2-core CPU (docs/rl.md section 7):
   computes its weight's gradient on a third
   (:func:`rl.agents.norm_linear.norm_linear`). Then SB3's clipping and Adam step. With more
   threads, or on a GPU, the passes run one after the other (the products on
-  ``update_threads`` CPU threads).
+  ``update_threads`` CPU threads). The next minibatch is drawn while the critic's pass
+  runs.
 
 What stays as in SB3: the random stream, every loss and its log, the target-KL stop, the
 terminal-value bootstrap of time-limit ends (one row at a time, as SB3 does; a one-row
@@ -31,6 +33,7 @@ matrix-vector product, whose bits depend on the number of rows) still runs step 
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from concurrent.futures import Future, ThreadPoolExecutor
 from typing import Any, NamedTuple
 
@@ -99,7 +102,7 @@ class SharedPPO(PPO):
                 n_steps += 1
                 if not box:
                     actions = actions.reshape(-1, 1)
-                self._bootstrap_time_limits(rewards, dones, infos)
+                critic.time_limit_ends(n_steps - 1, dones, infos)
                 rollout_buffer.add(self._last_obs, actions, rewards,  # type: ignore[arg-type]
                                    self._last_episode_starts, placeholder,  # type: ignore[arg-type]
                                    log_probs)  # fmt: skip
@@ -107,28 +110,13 @@ class SharedPPO(PPO):
                 self._last_obs = new_obs  # type: ignore[assignment]
                 self._last_episode_starts = dones
             rollout_buffer.values[:] = critic.values(n_steps)
+            critic.bootstrap(rollout_buffer.rewards, self.gamma)
         with th.no_grad():
             values = policy.predict_values(obs_as_tensor(new_obs, self.device))  # type: ignore[arg-type]
         rollout_buffer.compute_returns_and_advantage(last_values=values, dones=dones)
         callback.update_locals(locals())
         callback.on_rollout_end()
         return True
-
-    def _bootstrap_time_limits(self, rewards: np.ndarray, dones: np.ndarray,
-                               infos: list[dict[str, Any]]) -> None:  # fmt: skip
-        """Add ``gamma * V(terminal observation)`` to the reward of a time-limit end (SB3's
-        GitHub issue #633), one row at a time as SB3 does (a 1-row product has other bits)."""
-        for idx, done in enumerate(dones):
-            info = infos[idx]
-            if (
-                done
-                and info.get("terminal_observation") is not None
-                and info.get("TimeLimit.truncated", False)
-            ):
-                terminal_obs = self.policy.obs_to_tensor(info["terminal_observation"])[0]
-                with th.no_grad():
-                    terminal_value = self.policy.predict_values(terminal_obs)[0]  # type: ignore[arg-type]
-                rewards[idx] += self.gamma * terminal_value
 
     def train(self) -> None:
         """PPO's update: SB3's ``PPO.train``, with the actor's and the critic's passes side by
@@ -163,8 +151,10 @@ class SharedPPO(PPO):
         for _ in range(self.n_epochs):
             log["approx_kl"] = []
             stopped = False
-            for data in self.rollout_buffer.get(self.batch_size):
-                step = self._minibatch(data, clip_range, clip_vf, pool)
+            batches = self.rollout_buffer.get(self.batch_size)
+            data = next(batches, None)
+            while data is not None:
+                step, data = self._minibatch(data, batches, clip_range, clip_vf, pool)
                 for key in _LOSS_KEYS:
                     log[key].append(getattr(step, key))
                 last = step
@@ -178,12 +168,13 @@ class SharedPPO(PPO):
         self._record(log, last, clip_range, clip_vf)
 
     def _minibatch(
-        self, data: RolloutBufferSamples, clip_range: float, clip_vf: float | None,
-        pool: ThreadPoolExecutor | None,
-    ) -> _Losses:  # fmt: skip
+        self, data: RolloutBufferSamples, batches: Iterator[RolloutBufferSamples],
+        clip_range: float, clip_vf: float | None, pool: ThreadPoolExecutor | None,
+    ) -> tuple[_Losses, RolloutBufferSamples | None]:  # fmt: skip
         """One minibatch: the losses of SB3's ``PPO.train`` and, unless the KL limit stops
-        the update, its gradient step. The actor's and the critic's parameters are disjoint,
-        so the two losses' backward passes give the gradients of their sum."""
+        the update, its gradient step; and the next minibatch of ``batches`` (drawn while
+        the critic's pass runs). The actor's and the critic's parameters are disjoint, so
+        the two losses' backward passes give the gradients of their sum."""
         policy = self.policy
         assert isinstance(policy, MappoPolicy)
         actions = data.actions
@@ -208,14 +199,16 @@ class SharedPPO(PPO):
         actor_loss = policy_loss + self.ent_coef * entropy_loss
         if not stopped and actor_loss.requires_grad:  # not while the actor is frozen
             actor_loss.backward()
+        following = next(batches, None)  # no random draw: the epoch's order is drawn
         value_loss = critic.result() if critic is not None else self._value_loss(data, clip_vf)
         if not stopped:
             th.nn.utils.clip_grad_norm_(policy.parameters(), self.max_grad_norm)
             policy.optimizer.step()
         with th.no_grad():
             loss = policy_loss + self.ent_coef * entropy_loss + self.vf_coef * value_loss
-        return _Losses(policy_loss.item(), value_loss.item(), entropy_loss.item(), clip_fraction,
-                       approx_kl, loss.item(), stopped)  # fmt: skip
+        losses = _Losses(policy_loss.item(), value_loss.item(), entropy_loss.item(),
+                         clip_fraction, approx_kl, loss.item(), stopped)  # fmt: skip
+        return losses, following
 
     def _value_loss(self, data: RolloutBufferSamples, clip_vf: float | None) -> th.Tensor:
         """The critic's loss, after its backward pass (``vf_coef`` times it)."""
@@ -259,7 +252,32 @@ class _DeferredValues:
         self.policy, self.observations, self.helper = policy, observations, helper
         self.batched = observations.shape[1] >= _BATCHED_ROWS
         self.chunks: list[Future[np.ndarray]] = []
+        self.terminal: list[tuple[int, int, Future[th.Tensor]]] = []
         self.done = 0
+
+    def time_limit_ends(self, step: int, dones: np.ndarray, infos: list[dict[str, Any]]) -> None:
+        """Step ``step``'s time-limit ends: the helper computes their terminal values for
+        :meth:`bootstrap`, one row at a time as SB3 does (a 1-row product has other bits)."""
+        for idx, done in enumerate(dones):
+            info = infos[idx]
+            if (
+                done
+                and info.get("terminal_observation") is not None
+                and info.get("TimeLimit.truncated", False)
+            ):
+                value = self.helper.submit(self._terminal_value, info["terminal_observation"])
+                self.terminal.append((step, idx, value))
+
+    def bootstrap(self, rewards: np.ndarray, gamma: float) -> None:
+        """Add ``gamma * V(terminal observation)`` to the buffered reward of each time-limit
+        end (SB3's GitHub issue #633): SB3's own arithmetic, on the same float32 reward."""
+        for step, idx, value in self.terminal:
+            rewards[step, idx] += gamma * value.result()
+
+    def _terminal_value(self, observation: np.ndarray) -> th.Tensor:
+        with th.inference_mode():
+            terminal_obs = self.policy.obs_to_tensor(observation)[0]
+            return self.policy.predict_values(terminal_obs)[0]  # type: ignore[arg-type]
 
     def filled(self, n_steps: int) -> None:
         """The buffer holds ``n_steps`` steps: hand a full chunk to the helper."""

@@ -25,6 +25,8 @@ CONTINUOUS = EnvOptions(actions="continuous")
 DISCRETE = EnvOptions(actions="8dir")
 #: 2 drones a copy: fewer rows a step than the batched critic needs.
 PAIR = ScenarioConfig("pair", 2, 3, 1, 30)
+#: Episodes that end by the time limit within a 16-step rollout (the value bootstrap).
+SHORT = ScenarioConfig("short", 4, 6, 2, 6)
 
 
 def _model(opt: EnvOptions, scenarios: list[Scenario], critic: str = "central",
@@ -73,8 +75,8 @@ def test_sample_actions_are_forwards_actions(opt: EnvOptions) -> None:
 @pytest.mark.parametrize(
     ("scenarios", "critic"),
     [([PAPER_SCENARIOS["paper-s"]] * 2, "central"), ([PAPER_SCENARIOS["paper-s"]] * 2, "local"),
-     ([PAIR], "central")],
-    ids=["8-rows", "8-rows-local", "2-rows"],
+     ([PAIR], "central"), ([SHORT] * 2, "central")],
+    ids=["8-rows", "8-rows-local", "2-rows", "time-limits"],
 )  # fmt: skip
 def test_rollout_values_are_the_critics_values_step_by_step(
     scenarios: list[Scenario], critic: str
@@ -87,8 +89,16 @@ def test_rollout_values_are_the_critics_values_step_by_step(
     th.manual_seed(1)
     _rollout(theirs, sb3_loop=True)
     a, b = ours.rollout_buffer, theirs.rollout_buffer
+    # the rewards with the time limits' bootstrap gamma * V(terminal observation), exactly
     for name in ("observations", "actions", "rewards", "episode_starts", "log_probs"):
         assert np.array_equal(getattr(a, name), getattr(b, name)), name
+    if scenarios[0] is SHORT:  # the bootstrap moved the rewards of the ends, and only those
+        plain = _model(CONTINUOUS, scenarios, critic, gamma=0.0)  # adds 0 * V
+        th.manual_seed(1)
+        _rollout(plain)
+        moved = a.rewards[:-1] != plain.rollout_buffer.rewards[:-1]
+        ends = a.episode_starts[1:].astype(bool)  # a step whose next one starts an episode
+        assert moved.sum() >= 8 and not (moved & ~ends).any()
     assert np.allclose(a.values, b.values, rtol=1e-6, atol=1e-6)
     assert np.allclose(a.advantages, b.advantages, rtol=1e-5, atol=1e-5)
     with th.no_grad():  # and each row is where it belongs (not a shifted or transposed copy)
