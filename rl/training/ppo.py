@@ -57,8 +57,9 @@ _CHUNK_STEPS = 32
 
 
 class SharedPPO(PPO):
-    """PPO for :class:`~rl.agents.policy.MappoPolicy`: values once per rollout, and the
-    update on ``update_threads`` torch threads (the rollouts stay on one)."""
+    """PPO for :class:`~rl.agents.policy.MappoPolicy`: the rollout's values on a helper
+    thread, the update's actor and critic passes side by side (one torch thread each), or
+    one after the other on ``update_threads`` threads; see the module docstring."""
 
     #: torch threads of :meth:`train` (set after construction or loading; not saved).
     update_threads: int = 1
