@@ -1,7 +1,7 @@
 """SB3's PPO on two threads, with the same results: :class:`SharedPPO`.
 
-Two changes of schedule, none of arithmetic, each worth about a tenth of the default run on
-the 2-core CPU (docs/rl.md section 7):
+Two changes of schedule, none of arithmetic; together the default run on the 2-core CPU
+trains 1.2-1.3x as fast when its second core is free (docs/rl.md section 7):
 
 * **The rollout's values once per rollout.** SB3's ``collect_rollouts`` runs the actor *and*
   the critic at every environment step on the step's few rows (32 on paper-s), although
@@ -25,7 +25,7 @@ What stays as in SB3: the random stream, every loss and its log, the target-KL s
 terminal-value bootstrap of time-limit ends (one row at a time, as SB3 does; a one-row
 product has other bits). ``tests/rl/training/test_ppo.py`` holds the update to SB3's
 ``PPO.train`` parameter for parameter, bit for bit, and the rollout to SB3's loop. The
-batched values are SB3's bits wherever MKL gives a row the same bits in a 4,096-row product
+batched values are SB3's bits wherever MKL gives a row the same bits in a 1,024-row product
 as in a 32-row one, which it does on the 2-core test machine (trainings of every head and
 critic give the same ``policy.pth`` bytes as SB3's loop there); the value layer (128 -> 1, a
 matrix-vector product, whose bits depend on the number of rows) still runs step by step.
