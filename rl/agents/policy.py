@@ -275,26 +275,19 @@ class MappoPolicy(ActorCriticPolicy):
         also skips autograd's version counters and view tracking (a tenth of a 32-row pass).
         """
         with th.inference_mode(not th.is_grad_enabled()):
-            obs = obs.float()
-            latent_pi = self.mlp_extractor.forward_actor(self.pi_features_extractor(obs))
-            latent_vf = self.mlp_extractor.forward_critic(self.vf_features_extractor(obs))
-            values = self.value_net(latent_vf)
-            dist = self._masked_dist(latent_pi, obs)
-            actions = dist.get_actions(deterministic=deterministic)
-            return actions, values, dist.log_prob(actions)
+            actions, log_prob = self.sample_actions(obs, deterministic)
+            return actions, self.predict_values(obs), log_prob
 
-    def sample_actions(self, obs: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
-        """Sampled actions and their log-probabilities, without the critic: PPO's rollout
-        step when the values are computed once per rollout (:mod:`rl.training.ppo`).
-
-        The same operations, in the same order, as :meth:`forward`'s actor part, so the
-        actions and the random stream are the ones :meth:`forward` would give.
-        """
+    def sample_actions(
+        self, obs: th.Tensor, deterministic: bool = False
+    ) -> tuple[th.Tensor, th.Tensor]:
+        """Actions and their log-probabilities, without the critic: PPO's rollout step when
+        the values are computed once per rollout (:mod:`rl.training.ppo`), and the actor
+        part of :meth:`forward` (the critic draws no random numbers, so both give the same
+        actions from the same random stream)."""
         with th.inference_mode(not th.is_grad_enabled()):
-            obs = obs.float()
-            latent_pi = self.mlp_extractor.forward_actor(self.pi_features_extractor(obs))
-            dist = self._masked_dist(latent_pi, obs)
-            actions = dist.get_actions()
+            dist = self.get_distribution(obs)
+            actions = dist.get_actions(deterministic=deterministic)
             return actions, dist.log_prob(actions)
 
     def evaluate_actions(
@@ -308,10 +301,7 @@ class MappoPolicy(ActorCriticPolicy):
         self, obs: PyTorchObs, actions: th.Tensor
     ) -> tuple[th.Tensor, th.Tensor | None]:
         """:meth:`evaluate_actions` without the critic: log-probabilities and entropy."""
-        assert isinstance(obs, th.Tensor)
-        obs = obs.float()
-        latent_pi = self.mlp_extractor.forward_actor(self.pi_features_extractor(obs))
-        dist = self._masked_dist(latent_pi, obs)
+        dist = self.get_distribution(obs)
         return dist.log_prob(actions), dist.entropy()
 
     def get_distribution(self, obs: PyTorchObs) -> Distribution:

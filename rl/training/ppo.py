@@ -81,6 +81,8 @@ class SharedPPO(PPO):
         rollout_buffer.reset()
         callback.on_rollout_start()
         box = isinstance(self.action_space, spaces.Box)
+        if box:  # the Gaussian's samples are clipped to the box, as SB3 does
+            low, high = self.action_space.low, self.action_space.high  # type: ignore[attr-defined]
         placeholder = th.zeros(env.num_envs)  # the values, filled in at the end
         with _one_thread() as pool:
             critic = _DeferredValues(policy, rollout_buffer.observations, pool)
@@ -90,10 +92,7 @@ class SharedPPO(PPO):
                     assert isinstance(obs_tensor, th.Tensor)
                     actions_t, log_probs = policy.sample_actions(obs_tensor)
                 actions = actions_t.cpu().numpy()
-                clipped = actions
-                if box:
-                    low, high = self.action_space.low, self.action_space.high  # type: ignore[attr-defined]
-                    clipped = np.clip(actions, low, high)
+                clipped = np.clip(actions, low, high) if box else actions
                 new_obs, rewards, dones, infos = env.step(clipped)
                 self.num_timesteps += env.num_envs
                 callback.update_locals(locals())
