@@ -49,21 +49,37 @@ def _is_convex(poly: np.ndarray) -> bool:
     return all(c > 0 for c in cross) or all(c < 0 for c in cross)
 
 
+def _same_point(a: list[float], b: list[float]) -> bool:
+    """``np.allclose(a, b)`` for two points, in plain floats (the same arithmetic, without
+    numpy's per-call overhead, which a reset paid once per obstacle)."""
+    (ax, ay), (bx, by) = a, b
+    return abs(ax - bx) <= 1e-8 + 1e-5 * abs(bx) and abs(ay - by) <= 1e-8 + 1e-5 * abs(by)
+
+
 def convex_pieces(polygons: Sequence[Sequence[Point]]) -> list[np.ndarray]:
     """Convex pieces (each an ``(k, 2)`` vertex array) covering the obstacle polygons."""
+    return _pieces_and_concave(polygons)[0]
+
+
+def _pieces_and_concave(
+    polygons: Sequence[Sequence[Point]],
+) -> tuple[list[np.ndarray], list[bool]]:
+    """:func:`convex_pieces` and, per polygon, whether it was concave (cut into triangles)."""
     pieces: list[np.ndarray] = []
+    concave: list[bool] = []
     for poly in polygons:
         arr = np.asarray(poly, dtype=float).reshape(-1, 2)
-        # np.allclose(first, last), without its per-call overhead.
-        if len(arr) > 1 and bool(np.all(np.abs(arr[0] - arr[-1]) <= 1e-8 + 1e-5 * np.abs(arr[-1]))):
+        if len(arr) > 1 and _same_point(arr[0].tolist(), arr[-1].tolist()):
             arr = arr[:-1]
-        if _is_convex(arr):
+        convex = _is_convex(arr)
+        concave.append(not convex)
+        if convex:
             pieces.append(arr)
             continue
         tris = shapely.constrained_delaunay_triangles(Polygon(arr))
         for tri in shapely.get_parts(tris):
             pieces.append(np.asarray(tri.exterior.coords, dtype=float)[:3])
-    return pieces
+    return pieces, concave
 
 
 class Obstacles:
@@ -77,7 +93,7 @@ class Obstacles:
 
     def __init__(self, polygons: Sequence[Sequence[Point]]) -> None:
         self.polygons = [np.asarray(p, dtype=float).reshape(-1, 2) for p in polygons]
-        pieces = convex_pieces(polygons)
+        pieces, is_concave = _pieces_and_concave(polygons)
         self.n_pieces = len(pieces)
         vmax = max((len(p) for p in pieces), default=3)
         verts = np.zeros((self.n_pieces, vmax, 2))
@@ -101,14 +117,22 @@ class Obstacles:
         proj = np.einsum("pvd,pkd->pkv", verts, normals)  # piece vertices on each own axis
         self._pmin = proj.min(axis=2)
         self._pmax = proj.max(axis=2)
-        edges = [np.stack([p, p[_next(len(p))]], axis=1) for p in self.polygons]
-        self.edges = np.concatenate(edges) if edges else np.zeros((0, 2, 2))
         self.vertices = np.concatenate(self.polygons) if self.polygons else np.zeros((0, 2))
+        # Each polygon's edges from each vertex to the next (one gather for all polygons).
+        successors: list[np.ndarray] = []
+        start = 0
+        for p in self.polygons:
+            successors.append(_next(len(p)) + start)
+            start += len(p)
+        ends = self.vertices[np.concatenate(successors)] if successors else np.zeros((0, 2))
+        self.edges = np.stack([self.vertices, ends], axis=1)
         lo = self._verts.min(axis=1) if self.n_pieces else np.zeros((0, 2))
         hi = self._verts.max(axis=1) if self.n_pieces else np.zeros((0, 2))
         # Bounding boxes shrunk by the tolerance: only overlapping pieces are tested.
         box = np.column_stack([lo + _EPS, hi - _EPS]) if self.n_pieces else np.zeros((0, 4))
-        concave = [p for p in self.polygons if not _is_convex(p)]
+        # Concave as cut into pieces (a closing vertex repeating the first one dropped:
+        # kept, its zero-length edge hid the turn at the first vertex).
+        concave = [p for p, cut in zip(self.polygons, is_concave, strict=True) if cut]
         cverts = np.concatenate(concave) if concave else np.zeros((0, 2))
         coff = np.cumsum([0, *(len(p) for p in concave)]) if concave else np.zeros(0, dtype=int)
         #: Everything :func:`rl.sim.kernels.geometry.enters` needs, as contiguous arrays.
@@ -212,10 +236,7 @@ class Geodesics:
         self.vertices = verts
         nv, nt = len(verts), len(self.targets)
         nodes = np.concatenate([verts, self.targets])
-        dist = np.hypot(*(nodes[:, None, :] - nodes[None, :, :]).transpose(2, 0, 1))
-        blocked = obstacles.segments_enter(nodes[:, None, :], nodes[None, :, :])
-        graph = np.where(blocked, np.inf, dist)
-        np.fill_diagonal(graph, 0.0)
+        graph = kernels_graph.visibility_graph(nodes, obstacles.geom)
         self._graph = graph
         if nv and nt:
             # Dijkstra from the vertices and the last target (all rows), and from every

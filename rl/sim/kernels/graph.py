@@ -1,13 +1,42 @@
-"""All-pairs shortest paths of the obstacle visibility graph, compiled with numba."""
+"""The obstacle visibility graph and its shortest paths, compiled with numba."""
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 from numba import njit
 
 from rl.sim.kernels.cache import drop_stale_caches
+from rl.sim.kernels.geometry import segments_from
 
 drop_stale_caches()
+
+
+@njit(cache=True)
+def visibility_graph(nodes: np.ndarray, geom: tuple) -> np.ndarray:  # type: ignore[type-arg]
+    """``(n, n)`` straight-line km between the nodes that see each other, ``inf`` where the
+    segment enters an obstacle (:func:`~rl.sim.kernels.geometry.segments_from`, one origin
+    and all nodes per row), 0 on the diagonal.
+
+    One call per episode reset: built with numpy broadcasts, the table's dozen small array
+    operations cost about as much as the segment tests themselves. The distances are
+    ``hypot`` of the coordinate differences, as ``np.hypot`` computes them.
+    """
+    n = nodes.shape[0]
+    graph = np.empty((n, n))
+    blocked = np.empty(n, dtype=np.bool_)
+    for i in range(n):
+        ax, ay = nodes[i, 0], nodes[i, 1]
+        segments_from(ax, ay, nodes, geom, blocked)
+        for j in range(n):
+            if i == j:
+                graph[i, j] = 0.0
+            elif blocked[j]:
+                graph[i, j] = np.inf
+            else:
+                graph[i, j] = math.hypot(ax - nodes[j, 0], ay - nodes[j, 1])
+    return graph
 
 
 @njit(cache=True)
@@ -35,22 +64,31 @@ def shortest_paths_from(graph: np.ndarray, sources: np.ndarray, stop: np.ndarray
     """
     n = graph.shape[0]
     out = np.full((sources.shape[0], n), np.inf)
-    done = np.empty(n, dtype=np.bool_)
+    # The unsettled nodes in increasing order: the scan for the next node and the relaxing
+    # skip the settled ones (a settled distance never improves: weights are >= 0), and the
+    # order keeps the lowest index winning ties, as a scan over all nodes does.
+    open_ = np.empty(n, dtype=np.int64)
     for q in range(sources.shape[0]):
         d = out[q]
         d[sources[q]] = 0.0
-        done[:] = False
-        for _ in range(n):
-            u, best = -1, np.inf
-            for v in range(n):
-                if not done[v] and d[v] < best:
-                    u, best = v, d[v]
-            if u < 0:
+        for v in range(n):
+            open_[v] = v
+        m = n
+        while m > 0:
+            k, best = -1, np.inf
+            for i in range(m):
+                if d[open_[i]] < best:
+                    k, best = i, d[open_[i]]
+            if k < 0:
                 break
-            done[u] = True
+            u = open_[k]
+            m -= 1
+            for i in range(k, m):
+                open_[i] = open_[i + 1]
             if u == stop[q]:
                 break
-            for v in range(n):
+            for i in range(m):
+                v = open_[i]
                 x = best + graph[u, v]
                 if x < d[v]:
                     d[v] = x

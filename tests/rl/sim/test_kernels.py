@@ -292,3 +292,38 @@ def test_inlined_hypot_equals_math_hypot_bit_for_bit() -> None:
     ex, ey = (a.ravel() for a in np.meshgrid(edge, edge))
     assert mismatches(x, y) == 0
     assert mismatches(np.concatenate([ex, x[:1000]]), np.concatenate([ey, x[:1000]])) == 0
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.tuples(coord, coord), min_size=1, max_size=12))
+def test_visibility_graph_is_the_segment_test_and_hypot(points: list[tuple[float, float]]) -> None:
+    """Each entry: ``inf`` where the segment between two nodes enters an obstacle
+    (:meth:`Obstacles.segments_enter`), else ``np.hypot`` of the difference; 0 on the
+    diagonal. Nodes include obstacle vertices (touching) and repeated points."""
+    nodes = np.concatenate([np.array(points), OBSTACLES.vertices[::3], np.array(points[:1])])
+    dist = np.hypot(*(nodes[:, None, :] - nodes[None, :, :]).transpose(2, 0, 1))
+    blocked = OBSTACLES.segments_enter(nodes[:, None, :], nodes[None, :, :])
+    want = np.where(blocked, np.inf, dist)
+    np.fill_diagonal(want, 0.0)
+    assert_array_equal(kernels_graph.visibility_graph(nodes, OBSTACLES.geom), want)
+
+
+def test_a_closed_concave_polygon_keeps_its_inside_test() -> None:
+    """An L given closed (first vertex repeated) whose only reflex corner is the first: the
+    triangulation's internal diagonals lie inside the polygon, so a segment along one
+    enters it (the closing vertex once hid that corner's turn, and so the polygon's
+    inside test)."""
+    ell = [(1.0, 1.0), (1.0, 2.0), (0.0, 2.0), (0.0, 0.0), (2.0, 0.0), (2.0, 1.0)]
+    obstacles = Obstacles([[*ell, ell[0]]])
+    shape = Polygon(ell)
+    boundary = shape.boundary
+    tris = shapely.get_parts(shapely.constrained_delaunay_triangles(shape))
+    diagonals = set()
+    for tri in tris:
+        corners = list(tri.exterior.coords)[:3]
+        for a, b in zip(corners, corners[1:] + corners[:1], strict=True):
+            if not boundary.covers(LineString([a, b])):
+                diagonals.add((a, b))
+    assert diagonals
+    for a, b in diagonals:
+        assert obstacles.segments_enter(np.array(a), np.array(b)), (a, b)
