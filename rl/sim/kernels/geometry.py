@@ -329,6 +329,31 @@ def _length(x: float, y: float, fast: bool) -> float:
     return math.sqrt(x * x + y * y) if fast else hypot(x, y)
 
 
+@njit(cache=True, inline="always")
+def _visible_vertices(
+    px: float,
+    py: float,
+    verts: np.ndarray,
+    geom: tuple,  # type: ignore[type-arg]
+    vis: np.ndarray,
+    d_v: np.ndarray,
+    blocked_v: np.ndarray,
+    fast: bool,
+) -> int:
+    """List the vertices visible from ``p`` (``vis``) with their distances (``d_v``), those
+    within 1e-9 km left out; returns how many."""
+    segments_from(px, py, verts, geom, blocked_v)
+    n_vis = 0
+    for v in range(verts.shape[0]):
+        if blocked_v[v]:
+            continue
+        dv = _length(verts[v, 0] - px, verts[v, 1] - py, fast)
+        if dv > 1e-9:
+            vis[n_vis], d_v[n_vis] = v, dv
+            n_vis += 1
+    return n_vis
+
+
 @njit(cache=True)
 def geodesic_row(
     px: float,
@@ -351,23 +376,18 @@ def geodesic_row(
     the target is visible, else the best visible vertex ``v`` plus the precomputed
     ``tv[target, v]`` (target-major: the scan over vertices reads contiguous memory).
     ``vis``, ``d_v``, ``blocked_v`` (one entry per vertex) and
-    ``blocked_t`` (one per target) are scratch buffers.
+    ``blocked_t`` (one per target) are scratch buffers. The vertices are tested only when a
+    target is hidden: from open ground every target is often in sight.
 
     ``fast`` measures lengths as ``sqrt(x * x + y * y)`` instead of ``math.hypot`` (about 9x
     faster here, within an ulp of it): the continuous action set uses it; the discrete ones
     keep hypot, so that their recorded episodes and shipped policies see the same bits.
     """
-    segments_from(px, py, verts, geom, blocked_v)
     segments_from(px, py, targets, geom, blocked_t)
-    n_vis = 0
-    for v in range(verts.shape[0]):
-        if blocked_v[v]:
-            continue
-        dv = _length(verts[v, 0] - px, verts[v, 1] - py, fast)
-        if dv > 1e-9:
-            vis[n_vis], d_v[n_vis] = v, dv
-            n_vis += 1
+    n_vis = -1  # the visible vertices are listed when the first hidden target needs them
     for t in range(targets.shape[0]):
+        if blocked_t[t] and n_vis < 0:
+            n_vis = _visible_vertices(px, py, verts, geom, vis, d_v, blocked_v, fast)
         wx, wy = targets[t, 0] - px, targets[t, 1] - py
         d, norm = np.inf, -1.0
         if not blocked_t[t]:
