@@ -3,19 +3,21 @@
 Usage::
 
     .venv/bin/python benchmarks/bench_rl_env.py            # speed (random actions)
+    .venv/bin/python benchmarks/bench_rl_env.py --repeats 3  # three passes, median ratios
     .venv/bin/python benchmarks/bench_rl_env.py --design   # action set x dynamics
 
 Speed is agent-steps per second with uniform random actions (drawn ahead in one block for
 every env, mpe2 included; uniform in the box for continuous commands), one process, one
 thread, for each action set of ``--actions`` (default: continuous and 8dir), each row with
 its ratio to mpe2's simple_spread (v4, or v3 on mpe2 < 1.2; N=3) timed in the same run just
-before and after the row's scenario. "core" is the simulation plus every
-drone's local observation; "parallel" is the PettingZoo ParallelEnv (dicts per agent);
-"vec" is the training VecEnv (:class:`rl.envs.vec_env.DroneVecEnv`, ``[local | global]`` slot
-observations, about 32 slots: ``32 // drones`` copies, at least one). The numba kernels are
-compiled (or loaded from their cache) before timing. ``--design`` flies the scripted
-controller with each action set and dynamics and reports delivered %, flight / shortest
-and collisions.
+before and after the row's scenario; with ``--repeats N`` the whole pass runs N times and
+a summary gives each row's median ratio (and its range) over the passes. "core" is the
+simulation plus every drone's local observation; "parallel" is the PettingZoo ParallelEnv
+(dicts per agent); "vec" is the training VecEnv (:class:`rl.envs.vec_env.DroneVecEnv`,
+``[local | global]`` slot observations, about 32 slots: ``32 // drones`` copies, at least
+one). The numba kernels are compiled (or loaded from their cache) before timing.
+``--design`` flies the scripted controller with each action set and dynamics and reports
+delivered %, flight / shortest and collisions.
 """
 
 from __future__ import annotations
@@ -169,6 +171,24 @@ def speed(
     return out
 
 
+def summarise(
+    runs: list[dict[str, float | None]],
+) -> dict[str, tuple[float, float, float]]:
+    """Each row's ``(median, lowest, highest)`` ratio to mpe2 over the repeated runs.
+
+    Every run times each row once with mpe2 around it (:func:`ratios`), so the median is
+    taken over ratios that each compare timings made minutes apart from the others': a
+    slow spell of the machine moves one run's ratios, not the median.
+    """
+    per_run = [ratios(r) for r in runs]
+    out: dict[str, tuple[float, float, float]] = {}
+    for k in per_run[0]:
+        xs = [x for x in (r.get(k) for r in per_run) if x is not None]
+        if xs:
+            out[k] = (float(np.median(xs)), min(xs), max(xs))
+    return out
+
+
 def ratios(res: dict[str, float | None]) -> dict[str, float | None]:
     """Each row's agent-steps/s over the mean mpe2 rate timed around its scenario."""
     keys = list(res)
@@ -206,20 +226,48 @@ def main() -> None:
     ap.add_argument("--actions", nargs="+", default=["continuous", "8dir"],
                     choices=["continuous", "8dir", "4dir"], help="action sets to time")  # fmt: skip
     ap.add_argument("--only", nargs="+", help="time only these rows (paper-s, drones64, ...)")
+    ap.add_argument("--repeats", type=int, default=1,
+                    help="run every row (and mpe2 around it) this many times, one full pass "
+                    "after another; the summary gives each row's median ratio")  # fmt: skip
     args = ap.parse_args()
+    if args.repeats < 1:
+        ap.error("--repeats must be at least 1")
     if args.design:
         print(json.dumps(design(args.episodes), indent=1))
         return
-    res = speed(args.seconds, args.actions, args.only)
+    runs = []
+    for rep in range(args.repeats):
+        if args.repeats > 1:
+            print(f"-- run {rep + 1} of {args.repeats}")
+        runs.append(speed(args.seconds, args.actions, args.only))
+        _print_run(runs[-1])
+    if args.repeats > 1:
+        _print_summary(summarise(runs))
+    if args.json:
+        record: dict[str, Any] = {"rates": runs[0], "ratios": ratios(runs[0])}
+        if args.repeats > 1:
+            medians = {k: v[0] for k, v in summarise(runs).items()}
+            record = {"runs": [{"rates": r, "ratios": ratios(r)} for r in runs],
+                      "median_ratios": medians}  # fmt: skip
+        print(json.dumps(record))
+
+
+def _print_run(res: dict[str, float | None]) -> None:
     ratio = ratios(res)
     for k, v in res.items():
         x = ratio.get(k)
         shown = f"{v:12.0f} agent-steps/s" if v else "         n/a"
-        print(f"{k:44s} {shown}" + (f"  ({x:.2f}x mpe2)" if x else ""))
-    low = {k: x for k, x in ratio.items() if x is not None and x < 10.0}
+        print(f"{k:44s} {shown}" + (f"  ({x:.2f}x mpe2)" if x else ""), flush=True)
+    low = {k: round(x, 2) for k, x in ratio.items() if x is not None and x < 10.0}
     print(f"rows below 10x mpe2: {len(low)}" + (f" {low}" if low else ""))
-    if args.json:
-        print(json.dumps({"rates": res, "ratios": ratio}))
+
+
+def _print_summary(summary: dict[str, tuple[float, float, float]]) -> None:
+    print("-- median ratio to mpe2 (lowest - highest)")
+    for k, (med, lo, hi) in summary.items():
+        print(f"{k:44s} {med:6.2f}x  ({lo:.2f} - {hi:.2f})")
+    low = {k: round(m, 2) for k, (m, _, _) in summary.items() if m < 10.0}
+    print(f"rows with a median below 10x mpe2: {len(low)}" + (f" {low}" if low else ""))
 
 
 if __name__ == "__main__":
