@@ -5,6 +5,7 @@ Usage::
     .venv/bin/python benchmarks/bench_rl_env.py            # speed (random actions)
     .venv/bin/python benchmarks/bench_rl_env.py --repeats 3  # three passes, median ratios
     .venv/bin/python benchmarks/bench_rl_env.py --design   # action set x dynamics
+    .venv/bin/python benchmarks/bench_rl_env.py --resets   # us per episode reset
 
 Speed is agent-steps per second with uniform random actions (drawn ahead in one block for
 every env, mpe2 included; uniform in the box for continuous commands), one process, one
@@ -137,6 +138,22 @@ def bench_vec(cfg: ScenarioConfig, opt: EnvOptions, seconds: float) -> float:
     return steps / (time.perf_counter() - t0)
 
 
+def bench_reset(cfg: ScenarioConfig, opt: EnvOptions, resets: int = 200) -> float:
+    """Microseconds per PettingZoo ``reset()`` (a new layout, its obstacle tables, geodesics
+    and first observations), the best of five blocks of ``resets``: a reset's work is the
+    same each block, so the fastest block is the one the machine disturbed least."""
+    env = parallel_env(cfg, seed=0, options=opt)
+    env.reset(seed=0)
+    best = float("inf")
+    for _ in range(5):
+        env.reset(seed=1)  # every block draws the same layouts
+        t0 = time.perf_counter()
+        for _ in range(resets):
+            env.reset()
+        best = min(best, (time.perf_counter() - t0) / resets)
+    return best * 1e6
+
+
 def scaling_scenario(n: int) -> ScenarioConfig:
     """``n`` drones, ``3 n`` customers, 6 obstacles, paper-l's area and episode length."""
     return ScenarioConfig(f"drones{n}", n, 3 * n, 6, 1000, customer_sigma_km=1.5,
@@ -226,6 +243,8 @@ def main() -> None:
     ap.add_argument("--actions", nargs="+", default=["continuous", "8dir"],
                     choices=["continuous", "8dir", "4dir"], help="action sets to time")  # fmt: skip
     ap.add_argument("--only", nargs="+", help="time only these rows (paper-s, drones64, ...)")
+    ap.add_argument("--resets", action="store_true",
+                    help="time episode resets instead (us each, best of 5 blocks)")  # fmt: skip
     ap.add_argument("--repeats", type=int, default=1,
                     help="run every row (and mpe2 around it) this many times, one full pass "
                     "after another; the summary gives each row's median ratio")  # fmt: skip
@@ -234,6 +253,9 @@ def main() -> None:
         ap.error("--repeats must be at least 1")
     if args.design:
         print(json.dumps(design(args.episodes), indent=1))
+        return
+    if args.resets:
+        _print_resets(args.actions, args.only)
         return
     runs = []
     for rep in range(args.repeats):
@@ -250,6 +272,14 @@ def main() -> None:
             record = {"runs": [{"rates": r, "ratios": ratios(r)} for r in runs],
                       "median_ratios": medians}  # fmt: skip
         print(json.dumps(record))
+
+
+def _print_resets(action_sets: list[str], only: list[str] | None) -> None:
+    configs = {**PAPER_SCENARIOS, "drones4": scaling_scenario(4), "drones64": scaling_scenario(64)}
+    for name, cfg in configs.items():
+        for a in action_sets if not only or name in only else []:
+            us = bench_reset(cfg, EnvOptions(actions=a))  # type: ignore[arg-type]
+            print(f"reset {name:10s} {a:10s} {us:9.0f} us", flush=True)
 
 
 def _print_run(res: dict[str, float | None]) -> None:
