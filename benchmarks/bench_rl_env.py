@@ -154,6 +154,12 @@ def bench_reset(cfg: ScenarioConfig, opt: EnvOptions, resets: int = 200) -> floa
     return best * 1e6
 
 
+def _scenarios(drones: tuple[int, ...], only: list[str] | None) -> dict[str, ScenarioConfig]:
+    """The paper scenarios and the scaling ones with ``drones`` drones, those in ``only``."""
+    configs = {**PAPER_SCENARIOS, **{f"drones{n}": scaling_scenario(n) for n in drones}}
+    return {k: v for k, v in configs.items() if not only or k in only}
+
+
 def scaling_scenario(n: int) -> ScenarioConfig:
     """``n`` drones, ``3 n`` customers, 6 obstacles, paper-l's area and episode length."""
     return ScenarioConfig(f"drones{n}", n, 3 * n, 6, 1000, customer_sigma_km=1.5,
@@ -170,8 +176,7 @@ def speed(
     (``mpe2_before_<scenario>``), so that a change of the machine's load during the run
     moves both sides of a ratio alike.
     """
-    configs = {**PAPER_SCENARIOS, **{f"drones{n}": scaling_scenario(n) for n in (4, 16, 32, 64)}}
-    configs = {k: v for k, v in configs.items() if not only or k in only}
+    configs = _scenarios((4, 16, 32, 64), only)
     options = {a: EnvOptions(actions=a) for a in action_sets}  # type: ignore[arg-type]
     for opt in options.values():  # compile or load the kernels (every array layout) first
         for cfg in configs.values():
@@ -263,21 +268,19 @@ def main() -> None:
             print(f"-- run {rep + 1} of {args.repeats}")
         runs.append(speed(args.seconds, args.actions, args.only))
         _print_run(runs[-1])
+    record: dict[str, Any] = {"rates": runs[0], "ratios": ratios(runs[0])}
     if args.repeats > 1:
-        _print_summary(summarise(runs))
+        summary = summarise(runs)
+        _print_summary(summary)
+        record = {"runs": [{"rates": r, "ratios": ratios(r)} for r in runs],
+                  "median_ratios": {k: v[0] for k, v in summary.items()}}  # fmt: skip
     if args.json:
-        record: dict[str, Any] = {"rates": runs[0], "ratios": ratios(runs[0])}
-        if args.repeats > 1:
-            medians = {k: v[0] for k, v in summarise(runs).items()}
-            record = {"runs": [{"rates": r, "ratios": ratios(r)} for r in runs],
-                      "median_ratios": medians}  # fmt: skip
         print(json.dumps(record))
 
 
 def _print_resets(action_sets: list[str], only: list[str] | None) -> None:
-    configs = {**PAPER_SCENARIOS, "drones4": scaling_scenario(4), "drones64": scaling_scenario(64)}
-    for name, cfg in configs.items():
-        for a in action_sets if not only or name in only else []:
+    for name, cfg in _scenarios((4, 64), only).items():
+        for a in action_sets:
             us = bench_reset(cfg, EnvOptions(actions=a))  # type: ignore[arg-type]
             print(f"reset {name:10s} {a:10s} {us:9.0f} us", flush=True)
 

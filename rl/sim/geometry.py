@@ -56,15 +56,11 @@ def _same_point(a: list[float], b: list[float]) -> bool:
     return abs(ax - bx) <= 1e-8 + 1e-5 * abs(bx) and abs(ay - by) <= 1e-8 + 1e-5 * abs(by)
 
 
-def convex_pieces(polygons: Sequence[Sequence[Point]]) -> list[np.ndarray]:
-    """Convex pieces (each an ``(k, 2)`` vertex array) covering the obstacle polygons."""
-    return _pieces_and_concave(polygons)[0]
-
-
-def _pieces_and_concave(
+def convex_pieces(
     polygons: Sequence[Sequence[Point]],
 ) -> tuple[list[np.ndarray], list[bool]]:
-    """:func:`convex_pieces` and, per polygon, whether it was concave (cut into triangles)."""
+    """Convex pieces (each an ``(k, 2)`` vertex array) covering the obstacle polygons, and
+    per polygon whether it was concave (cut into triangles)."""
     pieces: list[np.ndarray] = []
     concave: list[bool] = []
     for poly in polygons:
@@ -93,7 +89,7 @@ class Obstacles:
 
     def __init__(self, polygons: Sequence[Sequence[Point]]) -> None:
         self.polygons = [np.asarray(p, dtype=float).reshape(-1, 2) for p in polygons]
-        pieces, is_concave = _pieces_and_concave(polygons)
+        pieces, is_concave = convex_pieces(polygons)
         self.n_pieces = len(pieces)
         vmax = max((len(p) for p in pieces), default=3)
         verts = np.zeros((self.n_pieces, vmax, 2))

@@ -282,15 +282,18 @@ class _DeferredValues:
     def filled(self, n_steps: int) -> None:
         """The buffer holds ``n_steps`` steps: hand a full chunk to the helper."""
         if n_steps - self.done >= _CHUNK_STEPS:
-            self.chunks.append(self.helper.submit(self._chunk, self.done, n_steps))
-            self.done = n_steps
+            self._submit(n_steps)
 
     def values(self, n_steps: int) -> np.ndarray:
         """``(n_steps, n_envs)`` values of the first ``n_steps`` steps."""
         if n_steps > self.done:
-            self.chunks.append(self.helper.submit(self._chunk, self.done, n_steps))
-            self.done = n_steps
+            self._submit(n_steps)
         return np.concatenate([c.result() for c in self.chunks])
+
+    def _submit(self, stop: int) -> None:
+        """Hand the steps from the last handed-over one to ``stop`` to the helper."""
+        self.chunks.append(self.helper.submit(self._chunk, self.done, stop))
+        self.done = stop
 
     def _chunk(self, start: int, stop: int) -> np.ndarray:
         policy = self.policy
