@@ -4,6 +4,7 @@ Usage::
 
     .venv/bin/python benchmarks/bench_rl_env.py            # speed (random actions)
     .venv/bin/python benchmarks/bench_rl_env.py --repeats 3  # three passes, median ratios
+    .venv/bin/python benchmarks/bench_rl_env.py --interleave 0.1  # each row with its own mpe2
     .venv/bin/python benchmarks/bench_rl_env.py --design   # action set x dynamics
     .venv/bin/python benchmarks/bench_rl_env.py --resets   # us per episode reset
 
@@ -12,7 +13,10 @@ every env, mpe2 included; uniform in the box for continuous commands), one proce
 thread, for each action set of ``--actions`` (default: continuous and 8dir), each row with
 its ratio to mpe2's simple_spread (v4, or v3 on mpe2 < 1.2; N=3) timed in the same run just
 before and after the row's scenario; with ``--repeats N`` the whole pass runs N times and
-a summary gives each row's median ratio (and its range) over the passes. "core" is the
+a summary gives each row's median ratio (and its range) over the passes. With
+``--interleave BLOCK`` each row is instead timed together with mpe2, in alternating blocks
+of BLOCK seconds until the row has run ``--seconds``, and compared with that mpe2 rate: the
+host's slow spells, which last about a second, then fall on both sides of the ratio. "core" is the
 simulation plus every drone's local observation; "parallel" is the PettingZoo ParallelEnv
 (dicts per agent); "vec" is the training VecEnv (:class:`rl.envs.vec_env.DroneVecEnv`,
 ``[local | global]`` slot observations, about 32 slots: ``32 // drones`` copies, at least
@@ -27,6 +31,7 @@ import argparse
 import itertools
 import json
 import time
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -81,61 +86,131 @@ def _simple_spread() -> Any:
     return None
 
 
-def bench_mpe2(seconds: float) -> float | None:
+#: A stateful timing loop: ``run(seconds)`` steps its env (continuing where the last call
+#: stopped) until ``seconds`` have passed and returns ``(agent-steps, elapsed seconds)``.
+Runner = Callable[[float], tuple[int, float]]
+
+
+def mpe2_runner() -> Runner | None:
+    """mpe2's simple_spread (N=3, 25 cycles), or None without mpe2."""
     spread = _simple_spread()
     if spread is None:
         return None
     env = spread.parallel_env(N=3, max_cycles=25)
     env.reset(seed=0)
     actions = Actions(5, 3)
-    steps, t0 = 0, time.perf_counter()
-    while time.perf_counter() - t0 < seconds:
-        if not env.agents:
-            env.reset()
-        acts = actions.dict_for(env.agents)
-        env.step(acts)
-        steps += len(acts)
-    return steps / (time.perf_counter() - t0)
+
+    def run(seconds: float) -> tuple[int, float]:
+        steps, t0 = 0, time.perf_counter()
+        while time.perf_counter() - t0 < seconds:
+            if not env.agents:
+                env.reset()
+            acts = actions.dict_for(env.agents)
+            env.step(acts)
+            steps += len(acts)
+        return steps, time.perf_counter() - t0
+
+    return run
 
 
-def bench_core(cfg: ScenarioConfig, opt: EnvOptions, seconds: float) -> float:
+def core_runner(cfg: ScenarioConfig, opt: EnvOptions) -> Runner:
+    """The simulation plus every drone's local observation (a new layout per episode)."""
     rng = np.random.default_rng(0)
     sim = DroneSim(make_layout(cfg, rng, opt), opt)
     actions = Actions(opt.n_actions, sim.n)
-    steps, t0 = 0, time.perf_counter()
-    while time.perf_counter() - t0 < seconds:
-        _, te, tr = sim.step(actions.array())
-        local_obs(sim)
-        steps += sim.n
-        if te or tr:
-            sim = DroneSim(make_layout(cfg, rng, opt), opt)
-    return steps / (time.perf_counter() - t0)
+
+    def run(seconds: float) -> tuple[int, float]:
+        nonlocal sim
+        steps, t0 = 0, time.perf_counter()
+        while time.perf_counter() - t0 < seconds:
+            _, te, tr = sim.step(actions.array())
+            local_obs(sim)
+            steps += sim.n
+            if te or tr:
+                sim = DroneSim(make_layout(cfg, rng, opt), opt)
+        return steps, time.perf_counter() - t0
+
+    return run
 
 
-def bench_parallel(cfg: ScenarioConfig, opt: EnvOptions, seconds: float) -> float:
+def parallel_runner(cfg: ScenarioConfig, opt: EnvOptions) -> Runner:
+    """The PettingZoo ParallelEnv (only live agents counted)."""
     env = parallel_env(cfg, seed=0, options=opt)
     env.reset(seed=0)
     actions = Actions(opt.n_actions, cfg.n_drones)
-    steps, t0 = 0, time.perf_counter()
-    while time.perf_counter() - t0 < seconds:
-        if not env.agents:
-            env.reset()
-        acts = actions.dict_for(env.agents)
-        env.step(acts)
-        steps += len(acts)
-    return steps / (time.perf_counter() - t0)
+
+    def run(seconds: float) -> tuple[int, float]:
+        steps, t0 = 0, time.perf_counter()
+        while time.perf_counter() - t0 < seconds:
+            if not env.agents:
+                env.reset()
+            acts = actions.dict_for(env.agents)
+            env.step(acts)
+            steps += len(acts)
+        return steps, time.perf_counter() - t0
+
+    return run
 
 
-def bench_vec(cfg: ScenarioConfig, opt: EnvOptions, seconds: float) -> float:
+def vec_runner(cfg: ScenarioConfig, opt: EnvOptions) -> Runner:
+    """The training VecEnv, ``32 // drones`` copies (at least one)."""
     venv = DroneVecEnv([cfg] * max(1, 32 // cfg.n_drones), opt, seed=0)
     venv.reset()
     actions = Actions(opt.n_actions, venv.num_envs)
-    steps, t0 = 0, time.perf_counter()
-    while time.perf_counter() - t0 < seconds:
-        venv.step_async(actions.array())
-        venv.step_wait()
-        steps += venv.num_envs
-    return steps / (time.perf_counter() - t0)
+
+    def run(seconds: float) -> tuple[int, float]:
+        steps, t0 = 0, time.perf_counter()
+        while time.perf_counter() - t0 < seconds:
+            venv.step_async(actions.array())
+            venv.step_wait()
+            steps += venv.num_envs
+        return steps, time.perf_counter() - t0
+
+    return run
+
+
+def rate(runner: Runner, seconds: float) -> float:
+    """Agent-steps/s of ``runner`` over one block of ``seconds``."""
+    steps, elapsed = runner(seconds)
+    return steps / elapsed
+
+
+def paired(row: Runner, ref: Runner, seconds: float, block: float) -> tuple[float, float]:
+    """Agent-steps/s of ``row`` and of ``ref`` (mpe2) timed in alternating blocks of
+    ``block`` seconds until ``row`` has run ``seconds``, each over all of its blocks.
+
+    The blocks alternate in the order ref, row, row, ref, ... so that neither side always
+    runs first; a slow spell of the host (they last about a second on the 2-core machine of
+    the docs) then falls on both sides alike instead of on one row.
+    """
+    steps = {"row": 0, "ref": 0}
+    elapsed = {"row": 0.0, "ref": 0.0}
+    runners = {"row": row, "ref": ref}
+    k = 0
+    while elapsed["row"] < seconds:
+        for side in ("ref", "row") if k % 2 == 0 else ("row", "ref"):
+            s, e = runners[side](block)
+            steps[side] += s
+            elapsed[side] += e
+        k += 1
+    return steps["row"] / elapsed["row"], steps["ref"] / elapsed["ref"]
+
+
+def bench_mpe2(seconds: float) -> float | None:
+    runner = mpe2_runner()
+    return None if runner is None else rate(runner, seconds)
+
+
+def bench_core(cfg: ScenarioConfig, opt: EnvOptions, seconds: float) -> float:
+    return rate(core_runner(cfg, opt), seconds)
+
+
+def bench_parallel(cfg: ScenarioConfig, opt: EnvOptions, seconds: float) -> float:
+    return rate(parallel_runner(cfg, opt), seconds)
+
+
+def bench_vec(cfg: ScenarioConfig, opt: EnvOptions, seconds: float) -> float:
+    return rate(vec_runner(cfg, opt), seconds)
 
 
 def bench_reset(cfg: ScenarioConfig, opt: EnvOptions, resets: int = 200) -> float:
@@ -167,29 +242,44 @@ def scaling_scenario(n: int) -> ScenarioConfig:
 
 
 def speed(
-    seconds: float, action_sets: list[str], only: list[str] | None = None
+    seconds: float,
+    action_sets: list[str],
+    only: list[str] | None = None,
+    interleave: float | None = None,
 ) -> dict[str, float | None]:
     """Agent-steps/s of every row for each action set, with mpe2 timed in the same run.
 
-    mpe2 is timed again before every scenario and once after the last; each row is then
-    compared with the mean of the two mpe2 timings around its scenario
-    (``mpe2_before_<scenario>``), so that a change of the machine's load during the run
-    moves both sides of a ratio alike.
+    Without ``interleave``, mpe2 is timed again before every scenario and once after the
+    last; each row is then compared with the mean of the two mpe2 timings around its
+    scenario (``mpe2_before_<scenario>``), so that a change of the machine's load during the
+    run moves both sides of a ratio alike. With ``interleave`` (seconds), every row is timed
+    with mpe2 in alternating blocks of that length (:func:`paired`) and stored after its own
+    mpe2 rate, ``mpe2_with_<row>``.
     """
     configs = _scenarios((4, 16, 32, 64), only)
     options = {a: EnvOptions(actions=a) for a in action_sets}  # type: ignore[arg-type]
     for opt in options.values():  # compile or load the kernels (every array layout) first
         for cfg in configs.values():
             bench_core(cfg, opt, 0.01), bench_parallel(cfg, opt, 0.01), bench_vec(cfg, opt, 0.01)
+    mpe2 = mpe2_runner() if interleave else None
     out: dict[str, float | None] = {}
     for name, cfg in configs.items():
-        out[f"mpe2_before_{name}"] = bench_mpe2(seconds)
+        if not interleave:
+            out[f"mpe2_before_{name}"] = bench_mpe2(seconds)
         for a, opt in options.items():
             label = f"{name}_c{cfg.n_customers}_o{cfg.n_obstacles}_{a}"
-            out[f"{label}_core"] = bench_core(cfg, opt, seconds)
-            out[f"{label}_parallel"] = bench_parallel(cfg, opt, seconds)
-            out[f"{label}_vec"] = bench_vec(cfg, opt, seconds)
-    out["mpe2_after_all"] = bench_mpe2(seconds)
+            rows = {"core": core_runner, "parallel": parallel_runner, "vec": vec_runner}
+            for path, make in rows.items():
+                key = f"{label}_{path}"
+                if not interleave:
+                    out[key] = rate(make(cfg, opt), seconds)
+                elif mpe2 is None:
+                    out[f"mpe2_with_{key}"], out[key] = None, rate(make(cfg, opt), seconds)
+                else:
+                    row_rate, ref = paired(make(cfg, opt), mpe2, seconds, interleave)
+                    out[f"mpe2_with_{key}"], out[key] = ref, row_rate
+    if not interleave:
+        out["mpe2_after_all"] = bench_mpe2(seconds)
     return out
 
 
@@ -212,21 +302,27 @@ def summarise(
 
 
 def ratios(res: dict[str, float | None]) -> dict[str, float | None]:
-    """Each row's agent-steps/s over the mean mpe2 rate timed around its scenario."""
-    keys = list(res)
-    marks = [k for k in keys if k.startswith("mpe2_")]
+    """Each row's agent-steps/s over its mpe2 rate: the one timed with it
+    (``mpe2_with_<row>``, interleaved runs), or else the mean of the two timed around its
+    scenario (``mpe2_before_<scenario>`` and the next mark)."""
     out: dict[str, float | None] = {}
+    keys = list(res)
+    for k in keys:
+        if f"mpe2_with_{k}" in res:
+            v, ref = res[k], res[f"mpe2_with_{k}"]
+            out[k] = v / ref if v and ref else None
+    marks = [k for k in keys if k.startswith(("mpe2_before_", "mpe2_after_"))]
     for a, b in itertools.pairwise(marks):
-        base = [res[a], res[b]]
-        ref = sum(base) / 2 if None not in base else None  # type: ignore[operator]
+        ra, rb = res[a], res[b]
+        mean = (ra + rb) / 2 if ra is not None and rb is not None else None
         for k in keys[keys.index(a) + 1 : keys.index(b)]:
             v = res[k]
-            out[k] = v / ref if v and ref else None
+            out[k] = v / mean if v and mean else None
     return out
 
 
 def design(episodes: int) -> list[dict[str, object]]:
-    rows = []
+    rows: list[dict[str, object]] = []
     for actions in ("continuous", "8dir", "4dir"):
         for dynamics in ("kinematic", "damped"):
             opt = EnvOptions(actions=actions, dynamics=dynamics)  # type: ignore[arg-type]
@@ -253,9 +349,14 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=1,
                     help="run every row (and mpe2 around it) this many times, one full pass "
                     "after another; the summary gives each row's median ratio")  # fmt: skip
+    ap.add_argument("--interleave", type=float, metavar="BLOCK",
+                    help="time every row with its own mpe2 timing, in alternating blocks "
+                    "of BLOCK seconds (e.g. 0.1)")  # fmt: skip
     args = ap.parse_args()
     if args.repeats < 1:
         ap.error("--repeats must be at least 1")
+    if args.interleave is not None and not 0 < args.interleave <= args.seconds:
+        ap.error("--interleave must be positive and at most --seconds")
     if args.design:
         print(json.dumps(design(args.episodes), indent=1))
         return
@@ -266,7 +367,7 @@ def main() -> None:
     for rep in range(args.repeats):
         if args.repeats > 1:
             print(f"-- run {rep + 1} of {args.repeats}")
-        runs.append(speed(args.seconds, args.actions, args.only))
+        runs.append(speed(args.seconds, args.actions, args.only, args.interleave))
         _print_run(runs[-1])
     record: dict[str, Any] = {"rates": runs[0], "ratios": ratios(runs[0])}
     if args.repeats > 1:
@@ -275,7 +376,7 @@ def main() -> None:
         record = {"runs": [{"rates": r, "ratios": ratios(r)} for r in runs],
                   "median_ratios": {k: v[0] for k, v in summary.items()}}  # fmt: skip
     if args.json:
-        print(json.dumps(record))
+        print(json.dumps({"interleave_s": args.interleave, **record}))
 
 
 def _print_resets(action_sets: list[str], only: list[str] | None) -> None:

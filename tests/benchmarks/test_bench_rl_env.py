@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import importlib.util
 import sys
+from collections.abc import Callable
 from pathlib import Path
 from types import ModuleType
 
@@ -47,3 +48,41 @@ def test_the_summary_is_the_median_and_range_over_passes() -> None:
     assert summary["s2_parallel"] == pytest.approx((12.0, 9.0, 15.0))
     missing = [_run((100.0, 100.0, 100.0), 1000.0, 1000.0), {**runs[0], "mpe2_before_s1": None}]
     assert bench.summarise(missing)["s1_parallel"] == pytest.approx((10.0, 10.0, 10.0))
+
+
+def test_an_interleaved_row_is_compared_with_its_own_mpe2_timing() -> None:
+    res = {"mpe2_with_s1_core": 100.0, "s1_core": 2500.0,
+           "mpe2_with_s1_parallel": 200.0, "s1_parallel": 2200.0,
+           "mpe2_with_s2_parallel": None, "s2_parallel": 900.0}  # fmt: skip
+    ratio = _bench().ratios(res)
+    assert ratio == {"s1_core": pytest.approx(25.0), "s1_parallel": pytest.approx(11.0),
+                     "s2_parallel": None}  # fmt: skip
+
+
+class _Clock:
+    """A fake host: each block runs at the rate of the spell it starts in (``spells`` seconds
+    of clock each), and each side's own speed is a fixed multiple of that."""
+
+    def __init__(self, spells: list[float]) -> None:
+        self.now, self.spells = 0.0, spells
+        self.calls: list[str] = []
+
+    def runner(self, name: str, per_second: float) -> Callable[[float], tuple[int, float]]:
+        def run(seconds: float) -> tuple[int, float]:
+            speed = self.spells[int(self.now) % len(self.spells)]
+            self.calls.append(name)
+            self.now += seconds
+            return round(per_second * speed * seconds), seconds
+
+        return run
+
+
+def test_paired_blocks_alternate_and_share_the_slow_spells() -> None:
+    clock = _Clock([1.0, 0.5])  # the host halves its speed every other second
+    row = clock.runner("row", 12_000.0)
+    ref = clock.runner("ref", 1_000.0)
+    row_rate, ref_rate = _bench().paired(row, ref, seconds=4.0, block=0.5)
+    assert clock.calls[:4] == ["ref", "row", "row", "ref"]
+    assert clock.calls.count("row") == 8 == clock.calls.count("ref")
+    assert row_rate / ref_rate == pytest.approx(12.0)  # each side saw the same spells
+    assert ref_rate == pytest.approx(750.0)
