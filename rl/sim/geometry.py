@@ -21,6 +21,7 @@ from shapely import Polygon
 
 from rl.sim.kernels import geometry as kernels
 from rl.sim.kernels import graph as kernels_graph
+from rl.sim.kernels import tables as kernels_tables
 
 Point = tuple[float, float]
 _EPS = kernels.EPS
@@ -78,6 +79,52 @@ def convex_pieces(
     return pieces, concave
 
 
+def _piece_tables(pieces: list[np.ndarray]) -> tuple[np.ndarray, ...]:
+    """Padded vertices, unit edge normals (and which are real), each piece's extent on its
+    own normals and its bounding box shrunk by the tolerance (only overlapping pieces are
+    tested), of convex ``pieces``; the numpy path (see :mod:`rl.sim.kernels.tables`)."""
+    n = len(pieces)
+    vmax = max((len(p) for p in pieces), default=3)
+    verts = np.zeros((n, vmax, 2))
+    succ = np.zeros((n, vmax, 2))  # each vertex's successor (padding: itself)
+    real = np.zeros((n, vmax), dtype=bool)
+    for i, p in enumerate(pieces):
+        k = len(p)
+        verts[i, :k] = p
+        verts[i, k:] = p[-1]  # padding repeats a real vertex: projections unchanged
+        succ[i, :k] = p[_next(k)]
+        succ[i, k:] = p[-1]
+        real[i, :k] = True
+    edge = succ - verts
+    nrm = np.stack([-edge[..., 1], edge[..., 0]], axis=-1)
+    length = np.hypot(nrm[..., 0], nrm[..., 1])
+    valid = real & (length > 1e-12)
+    normals = np.where(valid[..., None], nrm / np.where(valid, length, 1.0)[..., None], 0.0)
+    proj = np.einsum("pvd,pkd->pkv", verts, normals)  # piece vertices on each own axis
+    lo = verts.min(axis=1) if n else np.zeros((0, 2))
+    hi = verts.max(axis=1) if n else np.zeros((0, 2))
+    box = np.column_stack([lo + _EPS, hi - _EPS]) if n else np.zeros((0, 4))
+    # An axis that is no edge normal (padding, zero-length edges) is never tested: 0.0,
+    # not a min over signed zeros, whose sign depends on numpy's reduction order.
+    pmin, pmax = np.where(valid, proj.min(axis=2), 0.0), np.where(valid, proj.max(axis=2), 0.0)
+    return verts, normals, valid, pmin, pmax, box
+
+
+def _edge_tables(
+    polygons: list[np.ndarray], vertices: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Each polygon edge's start, vector and bounding box (one gather for all polygons)."""
+    successors: list[np.ndarray] = []
+    start = 0
+    for p in polygons:
+        successors.append(_next(len(p)) + start)
+        start += len(p)
+    ends = vertices[np.concatenate(successors)] if successors else np.zeros((0, 2))
+    edges = np.stack([vertices, ends], axis=1)
+    ebox = np.concatenate([edges.min(axis=1), edges.max(axis=1)], axis=1).reshape(-1, 4)
+    return edges[:, 0], edges[:, 1] - edges[:, 0], ebox
+
+
 class Obstacles:
     """Obstacle polygons prepared for batched segment and ray queries.
 
@@ -89,60 +136,32 @@ class Obstacles:
 
     def __init__(self, polygons: Sequence[Sequence[Point]]) -> None:
         self.polygons = [np.asarray(p, dtype=float).reshape(-1, 2) for p in polygons]
-        pieces, is_concave = convex_pieces(polygons)
-        self.n_pieces = len(pieces)
-        vmax = max((len(p) for p in pieces), default=3)
-        verts = np.zeros((self.n_pieces, vmax, 2))
-        succ = np.zeros((self.n_pieces, vmax, 2))  # each vertex's successor (padding: itself)
-        real = np.zeros((self.n_pieces, vmax), dtype=bool)
-        for i, p in enumerate(pieces):
-            k = len(p)
-            verts[i, :k] = p
-            verts[i, k:] = p[-1]  # padding repeats a real vertex: projections unchanged
-            succ[i, :k] = p[_next(k)]
-            succ[i, k:] = p[-1]
-            real[i, :k] = True
-        edge = succ - verts
-        nrm = np.stack([-edge[..., 1], edge[..., 0]], axis=-1)
-        length = np.hypot(nrm[..., 0], nrm[..., 1])
-        valid = real & (length > 1e-12)
-        normals = np.where(valid[..., None], nrm / np.where(valid, length, 1.0)[..., None], 0.0)
-        self._verts = verts
-        self._normals = normals
-        self._valid = valid
-        proj = np.einsum("pvd,pkd->pkv", verts, normals)  # piece vertices on each own axis
-        self._pmin = proj.min(axis=2)
-        self._pmax = proj.max(axis=2)
         self.vertices = np.concatenate(self.polygons) if self.polygons else np.zeros((0, 2))
-        # Each polygon's edges from each vertex to the next (one gather for all polygons).
-        successors: list[np.ndarray] = []
-        start = 0
-        for p in self.polygons:
-            successors.append(_next(len(p)) + start)
-            start += len(p)
-        ends = self.vertices[np.concatenate(successors)] if successors else np.zeros((0, 2))
-        self.edges = np.stack([self.vertices, ends], axis=1)
-        lo = self._verts.min(axis=1) if self.n_pieces else np.zeros((0, 2))
-        hi = self._verts.max(axis=1) if self.n_pieces else np.zeros((0, 2))
-        # Bounding boxes shrunk by the tolerance: only overlapping pieces are tested.
-        box = np.column_stack([lo + _EPS, hi - _EPS]) if self.n_pieces else np.zeros((0, 4))
-        # Concave as cut into pieces (a closing vertex repeating the first one dropped:
-        # kept, its zero-length edge hid the turn at the first vertex).
-        concave = [p for p, cut in zip(self.polygons, is_concave, strict=True) if cut]
-        cverts = np.concatenate(concave) if concave else np.zeros((0, 2))
-        coff = np.cumsum([0, *(len(p) for p in concave)]) if concave else np.zeros(0, dtype=int)
+        offsets = np.cumsum([0, *(len(p) for p in self.polygons)], dtype=np.int64)
+        # Every polygon convex (a random layout's rectangles): one compiled call, same bits.
+        built, *tables = kernels_tables.convex_tables(self.vertices, offsets)
+        if built:
+            verts, normals, valid, pmin, pmax, box, start, vec, ebox = tables
+            cverts, coff = np.zeros((0, 2)), np.zeros(0, dtype=np.int64)
+            self.n_pieces = len(verts)
+        else:
+            pieces, is_concave = convex_pieces(polygons)
+            self.n_pieces = len(pieces)
+            verts, normals, valid, pmin, pmax, box = _piece_tables(pieces)
+            start, vec, ebox = _edge_tables(self.polygons, self.vertices)
+            # Concave as cut into pieces (a closing vertex repeating the first one dropped:
+            # kept, its zero-length edge hid the turn at the first vertex).
+            concave = [p for p, cut in zip(self.polygons, is_concave, strict=True) if cut]
+            cverts = np.concatenate(concave) if concave else np.zeros((0, 2))
+            coff = (np.cumsum([0, *(len(p) for p in concave)], dtype=np.int64) if concave
+                    else np.zeros(0, dtype=np.int64))  # fmt: skip
         #: Everything :func:`rl.sim.kernels.geometry.enters` needs, as contiguous arrays.
         self.geom = tuple(
-            np.ascontiguousarray(x)
-            for x in (verts, normals, valid, self._pmin, self._pmax, box, cverts,
-                      coff.astype(np.int64))
-        )  # fmt: skip
-        self.edge_start = np.ascontiguousarray(self.edges[:, 0])
-        self.edge_vec = np.ascontiguousarray(self.edges[:, 1] - self.edges[:, 0])
-        ends = self.edges
-        self.edge_box = np.ascontiguousarray(
-            np.concatenate([ends.min(axis=1), ends.max(axis=1)], axis=1).reshape(-1, 4)
+            np.ascontiguousarray(x) for x in (verts, normals, valid, pmin, pmax, box, cverts, coff)
         )
+        self.edge_start = np.ascontiguousarray(start)
+        self.edge_vec = np.ascontiguousarray(vec)
+        self.edge_box = np.ascontiguousarray(ebox)
 
     def segments_enter(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """Whether each segment ``a[i] -> b[i]`` meets an obstacle interior.

@@ -50,10 +50,11 @@ def generate(cfg: ScenarioConfig, rng: np.random.Generator, options: EnvOptions)
         n_c = int(rng.integers(cfg.n_customers, cfg.customers_max + 1))
     pts: list[np.ndarray] = []
     while len(pts) < n_c:
-        p = rng.normal(0.0, cfg.customer_sigma_km, size=2)
-        r = float(np.hypot(*p))
-        if 0.15 <= r <= cfg.customer_max_km:
-            pts.append(p)
+        # As many candidates as are still missing, in one draw: the same normals, in the
+        # same order, as one pair per candidate (more could not be needed, fewer not do).
+        cand = rng.normal(0.0, cfg.customer_sigma_km, size=(n_c - len(pts), 2))
+        r = np.hypot(cand[:, 0], cand[:, 1])
+        pts.extend(cand[(r >= 0.15) & (r <= cfg.customer_max_km)])
     customers = np.array(pts)
     points = customers.tolist()
     rewards = cfg.customer_reward * np.clip(rng.normal(1.0, 0.2, size=n_c), 0.5, 1.5)
@@ -63,12 +64,17 @@ def generate(cfg: ScenarioConfig, rng: np.random.Generator, options: EnvOptions)
     rects: list[tuple[float, float, float, float]] = []
     obstacles: list[np.ndarray] = []
     tc, cc, g = TRUCK_CLEARANCE_KM, CUSTOMER_CLEARANCE_KM, OBSTACLE_GAP_KM
+    lo_km, hi_km = (float(x) for x in cfg.obstacle_km)
+    span_km = hi_km - lo_km
     tries = 0
     while len(obstacles) < cfg.n_obstacles and tries < 500:
         tries += 1
-        rad = cfg.customer_max_km * 0.8 * np.sqrt(rng.uniform())
-        ang = rng.uniform(0, 2 * np.pi)
-        w, h = (float(x) for x in rng.uniform(*cfg.obstacle_km, size=2))
+        # One draw of the four uniforms that uniform(), uniform(0, 2 pi) and
+        # uniform(lo, hi, size=2) take, scaled as they scale them (low + range * u).
+        u_rad, u_ang, u_w, u_h = rng.random(4).tolist()
+        rad = cfg.customer_max_km * 0.8 * np.sqrt(u_rad)
+        ang = 0.0 + (2 * np.pi - 0.0) * u_ang
+        w, h = lo_km + span_km * u_w, lo_km + span_km * u_h
         cx, cy = float(rad * np.cos(ang)), float(rad * np.sin(ang))
         x0, y0, x1, y1 = cx - w / 2, cy - h / 2, cx + w / 2, cy + h / 2
         if x0 - tc < 0.0 < x1 + tc and y0 - tc < 0.0 < y1 + tc:  # the truck is at (0, 0)

@@ -1,0 +1,120 @@
+"""The obstacle tables of an episode, built in one compiled call when every polygon is convex.
+
+:class:`rl.sim.geometry.Obstacles` turns the polygons into the arrays the segment and ray
+kernels read: padded piece vertices, unit edge normals, each piece's extent on its own
+normals, bounding boxes, and the polygons' edges. Built with numpy, that is some forty
+operations on arrays of a few dozen numbers, about 150 us per episode reset on the 2-core
+machine of the docs, most of it per-call overhead. A random layout's obstacles are
+rectangles, so the common case (every polygon convex) is built here in one call, with the
+arithmetic of the numpy code, operation for operation, and so the same bits
+(``tests/rl/sim/test_tables.py`` compares the two). A polygon that is not convex is cut into
+triangles with shapely, which only the Python path does: :func:`convex_tables` then reports
+that it built nothing.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from rl.sim.kernels.cache import drop_stale_caches
+from rl.sim.kernels.geometry import EPS
+
+drop_stale_caches()
+
+
+@njit(cache=True, inline="always")
+def _piece_end(flat: np.ndarray, s: int, e: int) -> int:
+    """End of polygon ``flat[s:e]`` as a piece: its last vertex dropped when it closes the
+    polygon (``np.allclose`` to the first, as :func:`rl.sim.geometry._same_point`)."""
+    if e - s > 1:
+        ax, ay, bx, by = flat[s, 0], flat[s, 1], flat[e - 1, 0], flat[e - 1, 1]
+        if abs(ax - bx) <= 1e-8 + 1e-5 * abs(bx) and abs(ay - by) <= 1e-8 + 1e-5 * abs(by):
+            return e - 1
+    return e
+
+
+@njit(cache=True, inline="always")
+def _is_convex(flat: np.ndarray, s: int, e: int) -> bool:
+    """:func:`rl.sim.geometry._is_convex` of ``flat[s:e]``: every turn of one sign, turns
+    within 1e-12 ignored."""
+    k = e - s
+    all_pos, all_neg = True, True
+    for i in range(k):
+        i1, i2 = s + (i + 1) % k, s + (i + 2) % k
+        d0x, d0y = flat[i1, 0] - flat[s + i, 0], flat[i1, 1] - flat[s + i, 1]
+        d1x, d1y = flat[i2, 0] - flat[i1, 0], flat[i2, 1] - flat[i1, 1]
+        c = d0x * d1y - d0y * d1x
+        if abs(c) > 1e-12:
+            all_pos = all_pos and c > 0
+            all_neg = all_neg and c < 0
+    return all_pos or all_neg
+
+
+@njit(cache=True)
+def convex_tables(flat: np.ndarray, offsets: np.ndarray) -> tuple:  # type: ignore[type-arg]
+    """The obstacle tables of polygons ``flat[offsets[j]:offsets[j + 1]]``, or nothing.
+
+    Returns ``(built, verts, normals, valid, pmin, pmax, box, edge_start, edge_vec,
+    edge_box)`` as :class:`rl.sim.geometry.Obstacles` defines them; ``built`` is False (and
+    the arrays empty) when a polygon is not convex or has fewer than three vertices as a
+    piece, which the Python path handles.
+    """
+    n_poly = offsets.shape[0] - 1
+    ends = np.empty(n_poly, dtype=np.int64)
+    vmax = 0
+    ok = n_poly > 0
+    for j in range(n_poly):
+        s = offsets[j]
+        ends[j] = _piece_end(flat, s, offsets[j + 1])
+        k = ends[j] - s
+        vmax = max(vmax, k)
+        ok = ok and k >= 3 and _is_convex(flat, s, ends[j])
+    if not ok:
+        z2, z4, z22 = np.zeros((0, 2)), np.zeros((0, 4)), np.zeros((0, 0, 2))
+        z0 = np.zeros((0, 0))
+        return False, z22, z22, np.zeros((0, 0), np.bool_), z0, z0, z4, z2, z2, z4
+    verts = np.zeros((n_poly, vmax, 2))
+    normals = np.zeros((n_poly, vmax, 2))
+    valid = np.zeros((n_poly, vmax), dtype=np.bool_)
+    pmin, pmax = np.empty((n_poly, vmax)), np.empty((n_poly, vmax))
+    box = np.empty((n_poly, 4))
+    for p in range(n_poly):
+        s, k = offsets[p], ends[p] - offsets[p]
+        for v in range(vmax):  # padding repeats the last vertex, its successor too
+            q = s + min(v, k - 1)
+            r = s + ((v + 1) % k if v < k else k - 1)
+            verts[p, v, 0], verts[p, v, 1] = flat[q, 0], flat[q, 1]
+            ex, ey = flat[r, 0] - flat[q, 0], flat[r, 1] - flat[q, 1]
+            length = math.hypot(-ey, ex)
+            if v < k and length > 1e-12:
+                valid[p, v] = True
+                normals[p, v, 0], normals[p, v, 1] = -ey / length, ex / length
+        for a in range(vmax):  # each piece's vertices on each of its own normals
+            lo, hi = np.inf, -np.inf
+            if not valid[p, a]:  # no normal, never tested (0.0, as the numpy path)
+                lo, hi = 0.0, 0.0
+            for v in range(vmax if valid[p, a] else 0):
+                x = verts[p, v, 0] * normals[p, a, 0] + verts[p, v, 1] * normals[p, a, 1]
+                lo, hi = min(lo, x), max(hi, x)
+            pmin[p, a], pmax[p, a] = lo, hi
+        lox, loy, hix, hiy = np.inf, np.inf, -np.inf, -np.inf
+        for v in range(vmax):
+            lox, hix = min(lox, verts[p, v, 0]), max(hix, verts[p, v, 0])
+            loy, hiy = min(loy, verts[p, v, 1]), max(hiy, verts[p, v, 1])
+        box[p, 0], box[p, 1], box[p, 2], box[p, 3] = lox + EPS, loy + EPS, hix - EPS, hiy - EPS
+    n_edges = flat.shape[0]  # every polygon vertex starts one edge (a closing one too)
+    edge_start, edge_vec = np.empty((n_edges, 2)), np.empty((n_edges, 2))
+    edge_box = np.empty((n_edges, 4))
+    for j in range(n_poly):
+        s, e = offsets[j], offsets[j + 1]
+        for v in range(s, e):
+            w = v + 1 if v + 1 < e else s
+            ax, ay, bx, by = flat[v, 0], flat[v, 1], flat[w, 0], flat[w, 1]
+            edge_start[v, 0], edge_start[v, 1] = ax, ay
+            edge_vec[v, 0], edge_vec[v, 1] = bx - ax, by - ay
+            edge_box[v, 0], edge_box[v, 1] = min(ax, bx), min(ay, by)
+            edge_box[v, 2], edge_box[v, 3] = max(ax, bx), max(ay, by)
+    return True, verts, normals, valid, pmin, pmax, box, edge_start, edge_vec, edge_box
