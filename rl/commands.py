@@ -19,12 +19,12 @@ import typer
 
 from planner.model.errors import InputError
 from rl.sim.config import PAPER_SCENARIOS
+from rl.training.device import DEVICES
 
 EVAL_METHODS = ("mappo", "ippo", "matd3", "maddpg", "scripted", "random")
 ALGOS = ("mappo", "ippo", "matd3", "maddpg")
 #: The PPO path's critic for each PPO algorithm (``--critic`` is the older spelling).
 PPO_CRITIC = {"mappo": "central", "ippo": "local"}
-DEVICES = ("cpu", "cuda", "auto")
 
 
 def default_policy_path(scenario: str, critic: str = "central") -> Path | None:

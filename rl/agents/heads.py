@@ -53,9 +53,16 @@ def _cos_sin(
 ) -> tuple[th.Tensor, th.Tensor]:
     """The turns' cosines and sines, built once per dtype and device (the same bits as
     building them at every call, which took about a tenth of the head's time on a rollout
-    step's 32 rows)."""
-    angles = th.deg2rad(th.tensor(list(turns_deg), dtype=dtype, device=device))
-    return th.cos(angles), th.sin(angles)
+    step's 32 rows).
+
+    Built outside inference mode: the first call often comes from a rollout step, which
+    runs in it (:meth:`rl.agents.policy.MappoPolicy.sample_actions`), and an inference
+    tensor cannot be saved for the update's backward pass. (On the CPU the compiled head
+    does not use these; on a GPU every update does.)
+    """
+    with th.inference_mode(False):
+        angles = th.deg2rad(th.tensor(list(turns_deg), dtype=dtype, device=device))
+        return th.cos(angles), th.sin(angles)
 
 
 def turn_features(

@@ -12,11 +12,11 @@ from typing import Literal
 
 from planner.model.errors import InputError
 from rl.sim.config import EnvOptions
+from rl.training.device import DEVICES
 
 Algo = Literal["matd3", "maddpg"]
 Device = Literal["cpu", "cuda", "auto"]
 ALGOS: tuple[str, ...] = ("matd3", "maddpg")
-DEVICES: tuple[str, ...] = ("cpu", "cuda", "auto")
 #: The scenarios a run may train on (the same as the PPO path's ``TRAIN_SCENARIOS``).
 SCENARIOS: tuple[str, ...] = ("paper-s", "paper-m", "paper-l", "mixed")
 

@@ -40,6 +40,7 @@ from rl.offpolicy.joint_env import JointEnv, Transition
 from rl.offpolicy.nets import ActorNet, Learner, make_learner
 from rl.offpolicy.policy import POLICY_FILE, DeterministicActor, save_actor
 from rl.training.curves import History, curve_point, load_history, new_history, save_history
+from rl.training.device import resolve_device
 from rl.training.display import TrainDisplay
 from rl.training.train import eval_scenarios, scenario_copies
 
@@ -83,13 +84,6 @@ class _Run:
     next_ckpt: int = 0
 
 
-def resolve_device(name: str) -> torch.device:
-    """``cpu``, ``cuda``, or ``auto`` = cuda when torch sees a GPU, else cpu."""
-    if name == "auto":
-        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
-    return torch.device(name)
-
-
 class _Trainer:
     """One run's environment, learner, optimizers and replay buffer."""
 
@@ -130,8 +124,13 @@ class _Trainer:
             "written": r.written,
             "buffer": self._buffer_rows() if self.cfg.checkpoint_buffer else None,
             "torch_rng": torch.get_rng_state(), "rng": self.rng.bit_generator.state,
-            "env_rngs": self.env.rng_states(),
+            "env_rngs": self.env.rng_states(), "cuda_rng": self._cuda_rng(),
         }  # fmt: skip
+
+    def _cuda_rng(self) -> torch.Tensor | None:
+        """The GPU's torch generator, when the run is on one: there the replay sampling, the
+        exploration noise and TD3's target smoothing draw from it, not from the CPU's."""
+        return torch.cuda.get_rng_state(self.device) if self.device.type == "cuda" else None
 
     def restore(self, state: dict[str, Any], history: History) -> None:
         """Continue from a checkpoint ``state`` (see :mod:`rl.offpolicy.checkpoint`)."""
@@ -148,16 +147,22 @@ class _Trainer:
             self.buffer.extend(state["buffer"].to(self.device))
             r.written = len(state["buffer"])
         torch.set_rng_state(state["torch_rng"])
+        # A run resumed on another kind of device goes on, but not with its random stream.
+        if state.get("cuda_rng") is not None and self.device.type == "cuda":
+            torch.cuda.set_rng_state(state["cuda_rng"], self.device)
         self.rng.bit_generator.state = state["rng"]
         self.env.restart(state["env_rngs"])
 
-    def _buffer_rows(self) -> TensorDict:
-        """The filled rows of the replay buffer, oldest first (not its whole capacity).
+    def _buffer_rows(self) -> TensorDict | None:
+        """The filled rows of the replay buffer, oldest first (not its whole capacity), or
+        None before the first row (a run stopped before its first step).
 
         Extending an empty buffer with them restores the same contents and the same
         eviction order: the next write replaces the oldest row.
         """
         n = len(self.buffer)
+        if n == 0:  # the storage is not even laid out yet
+            return None
         cursor = self.run.written % self.cfg.buffer_size if n == self.cfg.buffer_size else 0
         idx = (torch.arange(n) + cursor) % max(n, 1)
         # the buffer's own "index" entry is where a row sits; it is rewritten on extend
@@ -279,6 +284,13 @@ def _peak_rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
+def _peak_gpu_mb(device: torch.device) -> float | None:
+    """Peak GPU memory torch allocated in this process, in MiB (None on the CPU)."""
+    if device.type != "cuda":
+        return None
+    return round(torch.cuda.max_memory_allocated(device) / 2**20, 1)
+
+
 def _sidecar(tr: _Trainer, wall: float, session: tuple[float, int], interrupted: bool,
              final: list[dict[str, Any]]) -> dict[str, Any]:  # fmt: skip
     """``policy.json``: how the policy was trained, and its final evaluation."""
@@ -290,7 +302,8 @@ def _sidecar(tr: _Trainer, wall: float, session: tuple[float, int], interrupted:
         "wall_s": round(wall, 1), "peak_rss_mb": round(_peak_rss_mb(), 1),
         "agent_steps_per_s": round(session[1] / max(session[0], 1e-9), 1),
         "interrupted": interrupted, "copies": tr.env.n_copies, "slots": tr.env.n_slots,
-        "device": str(tr.device), "updates": r.updates, "options": asdict(cfg.options),
+        "device": str(tr.device), "peak_gpu_mb": _peak_gpu_mb(tr.device),
+        "updates": r.updates, "options": asdict(cfg.options),
         "hyperparameters": hyper, "evaluation": final,
     }  # fmt: skip
 

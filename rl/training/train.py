@@ -5,8 +5,9 @@ Every drone of every env copy is one slot of :class:`rl.envs.vec_env.DroneVecEnv
 command with continuous actions (the default, ``EnvOptions(actions="continuous")``), a
 masked categorical with the compass action sets. The algorithm is SB3's PPO, run by
 :class:`rl.training.ppo.SharedPPO` (the critic once per rollout, the actor's and critic's
-update passes side by side; same parameters). ``device`` is handed to it (SB3 falls back to
-the CPU when ``"cuda"`` sees no GPU). Rewards are normalised with SB3's
+update passes side by side; same parameters). ``device`` is handed to it (checked by
+:func:`rl.training.device.resolve_device`: ``"cuda"`` without a GPU is an error, ``"auto"``
+takes the CPU then; ``policy.json`` records the device it ran on). Rewards are normalised with SB3's
 ``VecNormalize(norm_reward=True)`` as in the paper (observations are already scaled and are
 left as they are, so a trained policy needs no statistics to act). ``timesteps`` counts
 agent-steps (slot steps), the unit SB3 reports.
@@ -43,6 +44,7 @@ from rl.sim.config import PAPER_SCENARIOS, EnvOptions, RewardConfig, Scenario, S
 from rl.sim.observations import local_size
 from rl.training.checkpoints import SIDECAR_FILE, resume, save_checkpoint
 from rl.training.curves import History, curve_point, new_history, plot_curve, save_history
+from rl.training.device import resolve_device
 from rl.training.display import TrainDisplay
 from rl.training.imitation import freeze_actor, warm_start
 from rl.training.ppo import SharedPPO
@@ -283,6 +285,7 @@ def _check(cfg: TrainConfig) -> None:
     if cfg.imitation_steps and not cfg.options.continuous:
         raise InputError("needs continuous actions", field="imitation_steps",
                          id=str(cfg.imitation_steps))  # fmt: skip
+    resolve_device(cfg.device)
 
 
 def _turn_geometry(cfg: TrainConfig) -> tuple[float, float, float, float] | None:
@@ -387,6 +390,7 @@ def _sidecar(
         "scenario": cfg.scenario,
         "critic": cfg.critic,
         "seed": cfg.seed,
+        "device": str(model.device),
         "timesteps": int(model.num_timesteps),
         "wall_s": round(wall, 1),
         "interrupted": interrupted,

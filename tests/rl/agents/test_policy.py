@@ -146,3 +146,29 @@ def test_the_rollout_pass_runs_in_inference_mode_and_the_update_pass_does_not() 
     assert actions.is_inference() and values.is_inference()
     values, log_prob, _ = model.policy.evaluate_actions(obs, actions.clone())
     assert not values.is_inference() and values.requires_grad and log_prob.requires_grad
+
+
+@pytest.mark.parametrize("geometry", [(4.0, 0.02, 0.01, 0.05), None])
+def test_the_torch_head_trains_after_a_rollout_step(
+    geometry: tuple[float, float, float, float] | None, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Where the compiled head does not apply (a GPU, other dtypes), the pointer-turn head is
+    the torch one: its first call in a rollout step (inference mode) must not leave cached
+    inference tensors that the update's backward pass then cannot save."""
+    from rl.agents import head_kernel, heads
+
+    monkeypatch.setattr(head_kernel, "compiled_head_applies", lambda head: False)
+    heads._cos_sin.cache_clear()
+    venv = DroneVecEnv([PAPER_SCENARIOS["paper-s"]], CONT, seed=0)
+    kwargs = {"local_dim": local_size(CONT), "n_actions": CONT.n_actions,
+              "actor_head": "pointer-turn", "turn_geometry": geometry}  # fmt: skip
+    pol = PPO(MappoPolicy, venv, n_steps=16, batch_size=16, policy_kwargs=kwargs, seed=0).policy
+    assert isinstance(pol, MappoPolicy)
+    obs = th.as_tensor(venv.reset())
+    with th.no_grad():
+        actions, _ = pol.sample_actions(obs)  # the rollout's step, in inference mode
+    log_prob, _ = pol.actor_log_prob(obs, actions.clone())
+    log_prob.sum().backward()  # the update's pass
+    grads = [p.grad for p in pol.parameters() if p.requires_grad]
+    assert any(g is not None and bool(g.abs().sum() > 0) for g in grads)
+    heads._cos_sin.cache_clear()

@@ -126,3 +126,37 @@ def test_bad_config_and_resume_raise_input_error(tmp_path: Path) -> None:
         with pytest.raises(InputError) as e:
             load_offpolicy(tmp_path / bad)
         assert e.value.field == "policy"
+
+
+@pytest.mark.skipif(torch.cuda.is_available(), reason="asks for a GPU that is not there")
+def test_cuda_without_a_gpu_is_refused_before_training(tmp_path: Path) -> None:
+    with pytest.raises(InputError) as e:
+        train_offpolicy(tiny_config(tmp_path, device="cuda"))
+    assert e.value.field == "device" and e.value.id == "cuda"
+
+
+def test_a_checkpoint_on_the_gpu_keeps_the_gpu_generator(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """On a GPU the replay sampling, exploration noise and target smoothing draw from the
+    GPU's generator: its state goes into the checkpoint and comes back on resume (checked
+    here with stand-ins for torch.cuda's get/set, on a trainer told it is on the GPU)."""
+    from rl.offpolicy.train import _Trainer
+    from rl.training.curves import new_history
+
+    saved = torch.tensor([7, 1, 3], dtype=torch.uint8)
+    restored: list[tuple[torch.Tensor, torch.device]] = []
+    monkeypatch.setattr(torch.cuda, "get_rng_state", lambda device: saved.clone())
+    monkeypatch.setattr(torch.cuda, "set_rng_state", lambda s, device: restored.append((s, device)))
+    tr = _Trainer(tiny_config(tmp_path), torch.device("cpu"))
+    first = tr.state(0.0)  # before the first step: an empty buffer saves as None
+    assert first["cuda_rng"] is None and first["buffer"] is None  # on the CPU: no GPU state
+    tr.device = torch.device("cuda")
+    state = tr.state(0.0)
+    assert torch.equal(state["cuda_rng"], saved)
+    tr.restore(state, new_history())
+    assert len(restored) == 1 and torch.equal(restored[0][0], saved)
+    assert restored[0][1] == torch.device("cuda")
+    tr.device = torch.device("cpu")  # resumed on the CPU: the GPU's stream is not touched
+    tr.restore(state, new_history())
+    assert len(restored) == 1

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import torch as th
 
 from planner.model.errors import InputError
 from rl.agents.policy import load_policy
@@ -108,14 +109,25 @@ def test_continuous_training_is_seeded(tmp_path: Path) -> None:
 
 
 def test_device_reaches_ppo(tmp_path: Path) -> None:
-    """``device`` goes to SB3 (which trains on the CPU when "cuda" sees no GPU), and into
-    the sidecar's command."""
-    cfg = _cfg(tmp_path / "cuda", 512, device="cuda", n_steps=16, batch_size=256,
+    """``device`` goes to SB3 and into the sidecar's command; the sidecar records the
+    device the run was on ("auto": the GPU when torch sees one, else the CPU)."""
+    cfg = _cfg(tmp_path / "auto", 512, device="auto", n_steps=16, batch_size=256,
                eval_every=0, checkpoint_every=0, final_eval_episodes=0)  # fmt: skip
-    assert "--device cuda" in cfg.command() and "--device" not in _cfg(tmp_path, 1).command()
+    assert "--device auto" in cfg.command() and "--device" not in _cfg(tmp_path, 1).command()
     assert train(cfg).timesteps == 512
-    with pytest.raises(RuntimeError):  # SB3 hands the name to torch, which rejects it
+    meta = json.loads((tmp_path / "auto" / "policy.json").read_text())
+    assert meta["device"].startswith("cuda") if th.cuda.is_available() else meta["device"] == "cpu"
+    with pytest.raises(InputError) as err:
         train(_cfg(tmp_path / "bad", 10, device="not-a-device"))
+    assert err.value.field == "device"
+
+
+@pytest.mark.skipif(th.cuda.is_available(), reason="asks for a GPU that is not there")
+def test_cuda_without_a_gpu_is_refused_before_training(tmp_path: Path) -> None:
+    with pytest.raises(InputError) as err:
+        train(_cfg(tmp_path / "cuda", 512, device="cuda"))
+    assert err.value.field == "device" and err.value.id == "cuda"
+    assert not (tmp_path / "cuda").exists()  # refused before anything was written
 
 
 def test_bad_config_raises_input_error(tmp_path: Path) -> None:
