@@ -314,15 +314,17 @@ def train_offpolicy(config: OffPolicyConfig, hook: StepHook | None = None) -> Of
     Raises
     ------
     planner.model.errors.InputError
-        Resume without a checkpoint (or with one of the other algorithm); the config's own
-        checks run when it is built.
+        Resume without a checkpoint (or with one of the other algorithm), ``cuda`` where
+        torch sees no GPU (before anything is written); the config's own checks run when it
+        is built.
     """
     cfg = config
+    device = resolve_device(cfg.device)
     torch.set_num_threads(1)
     logging.getLogger("torchrl").setLevel(logging.WARNING)  # its buffer logs every allocation
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
-    tr = _Trainer(cfg, resolve_device(cfg.device))
+    tr = _Trainer(cfg, device)
     if cfg.resume:
         tr.restore(load_checkpoint(out, cfg.algo), load_history(out))
     steps0 = tr.run.steps

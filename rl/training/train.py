@@ -410,7 +410,8 @@ def train(config: TrainConfig) -> TrainResult:
     Raises
     ------
     planner.model.errors.InputError
-        Unknown scenario or critic, non-positive timesteps, resume without a checkpoint.
+        Unknown scenario or critic, non-positive timesteps, resume without a checkpoint,
+        ``cuda`` where torch sees no GPU (before anything is written).
     """
     cfg = config
     _check(cfg)

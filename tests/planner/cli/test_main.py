@@ -214,3 +214,17 @@ def test_solve_help_lists_each_methods_params():
     assert res.returncode == 0, res.stderr
     assert "--param" in res.stdout
     assert "sweep_starts=12" in res.stdout and "max_iterations=null" in res.stdout
+
+
+@pytest.mark.parametrize("algo", ["mappo", "matd3"])
+def test_train_on_a_gpu_that_is_not_there_exits_2_with_one_line(algo: str, tmp_path: Path):
+    import torch
+
+    if torch.cuda.is_available():
+        pytest.skip("torch sees a GPU here")
+    out = tmp_path / algo
+    res = run("train", "--algo", algo, "--device", "cuda", "--timesteps", "64", "--out", out)
+    assert res.returncode == 2, res.stderr
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and "device" in lines[0] and "cuda" in lines[0], res.stderr
+    assert "Traceback" not in res.stderr and not out.exists()
