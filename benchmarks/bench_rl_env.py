@@ -91,14 +91,9 @@ def _simple_spread() -> Any:
 Runner = Callable[[float], tuple[int, float]]
 
 
-def mpe2_runner() -> Runner | None:
-    """mpe2's simple_spread (N=3, 25 cycles), or None without mpe2."""
-    spread = _simple_spread()
-    if spread is None:
-        return None
-    env = spread.parallel_env(N=3, max_cycles=25)
-    env.reset(seed=0)
-    actions = Actions(5, 3)
+def pettingzoo_runner(env: Any, actions: Actions) -> Runner:
+    """The timing loop of a PettingZoo ParallelEnv, mpe2's and ours alike (one harness on
+    both sides of a ratio): live agents' actions from ``actions``, a reset when none is left."""
 
     def run(seconds: float) -> tuple[int, float]:
         steps, t0 = 0, time.perf_counter()
@@ -111,6 +106,16 @@ def mpe2_runner() -> Runner | None:
         return steps, time.perf_counter() - t0
 
     return run
+
+
+def mpe2_runner() -> Runner | None:
+    """mpe2's simple_spread (N=3, 25 cycles), or None without mpe2."""
+    spread = _simple_spread()
+    if spread is None:
+        return None
+    env = spread.parallel_env(N=3, max_cycles=25)
+    env.reset(seed=0)
+    return pettingzoo_runner(env, Actions(5, 3))
 
 
 def core_runner(cfg: ScenarioConfig, opt: EnvOptions) -> Runner:
@@ -137,19 +142,7 @@ def parallel_runner(cfg: ScenarioConfig, opt: EnvOptions) -> Runner:
     """The PettingZoo ParallelEnv (only live agents counted)."""
     env = parallel_env(cfg, seed=0, options=opt)
     env.reset(seed=0)
-    actions = Actions(opt.n_actions, cfg.n_drones)
-
-    def run(seconds: float) -> tuple[int, float]:
-        steps, t0 = 0, time.perf_counter()
-        while time.perf_counter() - t0 < seconds:
-            if not env.agents:
-                env.reset()
-            acts = actions.dict_for(env.agents)
-            env.step(acts)
-            steps += len(acts)
-        return steps, time.perf_counter() - t0
-
-    return run
+    return pettingzoo_runner(env, Actions(opt.n_actions, cfg.n_drones))
 
 
 def vec_runner(cfg: ScenarioConfig, opt: EnvOptions) -> Runner:
