@@ -255,6 +255,8 @@ def speed(
         for cfg in configs.values():
             bench_core(cfg, opt, 0.01), bench_parallel(cfg, opt, 0.01), bench_vec(cfg, opt, 0.01)
     mpe2 = mpe2_runner() if interleave else None
+    if mpe2 is not None:
+        mpe2(0.5)  # a discarded block: its first steps pay for the env's own warm-up
     out: dict[str, float | None] = {}
     for name, cfg in configs.items():
         if not interleave:
