@@ -189,21 +189,17 @@ def paired(row: Runner, ref: Runner, seconds: float, block: float) -> tuple[floa
     return steps["row"] / elapsed["row"], steps["ref"] / elapsed["ref"]
 
 
+#: The timed paths of every scenario, in the order of a pass.
+ROWS: dict[str, Callable[[ScenarioConfig, EnvOptions], Runner]] = {
+    "core": core_runner,
+    "parallel": parallel_runner,
+    "vec": vec_runner,
+}
+
+
 def bench_mpe2(seconds: float) -> float | None:
     runner = mpe2_runner()
     return None if runner is None else rate(runner, seconds)
-
-
-def bench_core(cfg: ScenarioConfig, opt: EnvOptions, seconds: float) -> float:
-    return rate(core_runner(cfg, opt), seconds)
-
-
-def bench_parallel(cfg: ScenarioConfig, opt: EnvOptions, seconds: float) -> float:
-    return rate(parallel_runner(cfg, opt), seconds)
-
-
-def bench_vec(cfg: ScenarioConfig, opt: EnvOptions, seconds: float) -> float:
-    return rate(vec_runner(cfg, opt), seconds)
 
 
 def bench_reset(cfg: ScenarioConfig, opt: EnvOptions, resets: int = 200) -> float:
@@ -253,7 +249,8 @@ def speed(
     options = {a: EnvOptions(actions=a) for a in action_sets}  # type: ignore[arg-type]
     for opt in options.values():  # compile or load the kernels (every array layout) first
         for cfg in configs.values():
-            bench_core(cfg, opt, 0.01), bench_parallel(cfg, opt, 0.01), bench_vec(cfg, opt, 0.01)
+            for make in ROWS.values():
+                rate(make(cfg, opt), 0.01)
     mpe2 = mpe2_runner() if interleave else None
     if mpe2 is not None:
         mpe2(0.5)  # a discarded block: its first steps pay for the env's own warm-up
@@ -263,8 +260,7 @@ def speed(
             out[f"mpe2_before_{name}"] = bench_mpe2(seconds)
         for a, opt in options.items():
             label = f"{name}_c{cfg.n_customers}_o{cfg.n_obstacles}_{a}"
-            rows = {"core": core_runner, "parallel": parallel_runner, "vec": vec_runner}
-            for path, make in rows.items():
+            for path, make in ROWS.items():
                 key = f"{label}_{path}"
                 if not interleave:
                     out[key] = rate(make(cfg, opt), seconds)
@@ -283,9 +279,10 @@ def summarise(
 ) -> dict[str, tuple[float, float, float]]:
     """Each row's ``(median, lowest, highest)`` ratio to mpe2 over the repeated runs.
 
-    Every run times each row once with mpe2 around it (:func:`ratios`), so the median is
-    taken over ratios that each compare timings made minutes apart from the others': a
-    slow spell of the machine moves one run's ratios, not the median.
+    Every run times each row once against mpe2 (around it, or interleaved with it:
+    :func:`ratios`), so the median is taken over ratios that each compare timings made
+    minutes apart from the others': a slow spell of the machine moves one run's ratios,
+    not the median.
     """
     per_run = [ratios(r) for r in runs]
     out: dict[str, tuple[float, float, float]] = {}

@@ -19,7 +19,7 @@ import typer
 
 from planner.model.errors import InputError
 from rl.sim.config import PAPER_SCENARIOS
-from rl.training.device import DEVICES
+from rl.training.device import check_device
 
 EVAL_METHODS = ("mappo", "ippo", "matd3", "maddpg", "scripted", "random")
 ALGOS = ("mappo", "ippo", "matd3", "maddpg")
@@ -306,8 +306,7 @@ def register(app: typer.Typer) -> None:
     ) -> None:
         """Train a shared drone policy: MAPPO / IPPO (SB3 PPO) or MATD3 / MADDPG (TorchRL)."""
         name = resolve_algo(algo, critic)
-        if device not in DEVICES:
-            raise InputError(f"must be one of {', '.join(DEVICES)}", field="device", id=device)
+        check_device(device)
         run_dir = out if out is not None else ("runs/ppo" if name in PPO_CRITIC else f"runs/{name}")
         weights = reward_overrides(reward or [])
         tuning = {"learning_rate": learning_rate, "imitation_steps": imitation_steps,

@@ -57,8 +57,8 @@ def _cos_sin(
 
     Built outside inference mode: the first call often comes from a rollout step, which
     runs in it (:meth:`rl.agents.policy.MappoPolicy.sample_actions`), and an inference
-    tensor cannot be saved for the update's backward pass. (On the CPU the compiled head
-    does not use these; on a GPU every update does.)
+    tensor cannot be saved for the update's backward pass. (The compiled head, on the CPU,
+    does not use them; the torch head does: on a GPU, and in the imitation warm start.)
     """
     with th.inference_mode(False):
         angles = th.deg2rad(th.tensor(list(turns_deg), dtype=dtype, device=device))

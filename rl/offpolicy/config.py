@@ -12,10 +12,9 @@ from typing import Literal
 
 from planner.model.errors import InputError
 from rl.sim.config import EnvOptions
-from rl.training.device import DEVICES
+from rl.training.device import Device, check_device
 
 Algo = Literal["matd3", "maddpg"]
-Device = Literal["cpu", "cuda", "auto"]
 ALGOS: tuple[str, ...] = ("matd3", "maddpg")
 #: The scenarios a run may train on (the same as the PPO path's ``TRAIN_SCENARIOS``).
 SCENARIOS: tuple[str, ...] = ("paper-s", "paper-m", "paper-l", "mixed")
@@ -98,8 +97,7 @@ class OffPolicyConfig:
                 field="scenario",
                 id=self.scenario,
             )
-        if self.device not in DEVICES:
-            raise InputError(f"must be one of {', '.join(DEVICES)}", field="device", id=self.device)
+        check_device(self.device)
         if self.options.actions != "continuous":
             raise InputError(
                 "MATD3 / MADDPG fly continuous actions",

@@ -164,7 +164,7 @@ class _Trainer:
         if n == 0:  # the storage is not even laid out yet
             return None
         cursor = self.run.written % self.cfg.buffer_size if n == self.cfg.buffer_size else 0
-        idx = (torch.arange(n) + cursor) % max(n, 1)
+        idx = (torch.arange(n) + cursor) % n
         # the buffer's own "index" entry is where a row sits; it is rewritten on extend
         rows: TensorDict = self.buffer.storage.get(idx).exclude("index").to("cpu")
         return rows

@@ -104,10 +104,7 @@ def _piece_tables(pieces: list[np.ndarray]) -> tuple[np.ndarray, ...]:
     lo = verts.min(axis=1) if n else np.zeros((0, 2))
     hi = verts.max(axis=1) if n else np.zeros((0, 2))
     box = np.column_stack([lo + _EPS, hi - _EPS]) if n else np.zeros((0, 4))
-    # An axis that is no edge normal (padding, zero-length edges) is never tested: 0.0,
-    # not a min over signed zeros, whose sign depends on numpy's reduction order.
-    pmin, pmax = np.where(valid, proj.min(axis=2), 0.0), np.where(valid, proj.max(axis=2), 0.0)
-    return verts, normals, valid, pmin, pmax, box
+    return verts, normals, valid, proj.min(axis=2), proj.max(axis=2), box
 
 
 def _edge_tables(

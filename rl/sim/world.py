@@ -50,8 +50,9 @@ def generate(cfg: ScenarioConfig, rng: np.random.Generator, options: EnvOptions)
         n_c = int(rng.integers(cfg.n_customers, cfg.customers_max + 1))
     pts: list[np.ndarray] = []
     while len(pts) < n_c:
-        # As many candidates as are still missing, in one draw: the same normals, in the
-        # same order, as one pair per candidate (more could not be needed, fewer not do).
+        # One draw of as many pairs as customers are missing: a loop drawing one pair per
+        # candidate would draw at least that many more, in this order, so the stream and
+        # the customers are the same.
         cand = rng.normal(0.0, cfg.customer_sigma_km, size=(n_c - len(pts), 2))
         r = np.hypot(cand[:, 0], cand[:, 1])
         pts.extend(cand[(r >= 0.15) & (r <= cfg.customer_max_km)])

@@ -12,6 +12,7 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
+import torch as th
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
 from planner.model.errors import InputError
@@ -51,7 +52,7 @@ class Resumed:
     commands: list[str]
 
 
-def resume(out: Path, venv: VecEnv, device: str = "cpu") -> Resumed:
+def resume(out: Path, venv: VecEnv, device: th.device | str = "cpu") -> Resumed:
     """Load the run in ``out`` from its checkpoint, around a fresh ``venv``, on ``device``.
 
     Raises

@@ -1,22 +1,30 @@
 """The torch device a training runs on, from the user's ``cpu | cuda | auto``.
 
-One rule for PPO (:mod:`rl.training.train`) and the off-policy learners
-(:mod:`rl.offpolicy.train`): ``auto`` takes the GPU when torch sees one and the CPU
-otherwise; ``cuda`` asked for by name and not there is an error, not a silent fall back to
-the CPU (SB3 alone would fall back, and the run would take many times as long).
+One rule for PPO (:mod:`rl.training.train`), the off-policy learners
+(:mod:`rl.offpolicy.train`) and the CLI: ``auto`` takes the GPU when torch sees one and
+the CPU otherwise; ``cuda`` asked for by name and not there is an error, not a silent fall
+back to the CPU (SB3 alone would fall back, and the run would take many times as long).
+Other names (``cuda:1`` ...) are refused: ``CUDA_VISIBLE_DEVICES`` picks a GPU.
 """
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Literal
 
 from planner.model.errors import InputError
 
 if TYPE_CHECKING:
     import torch
 
-#: The device names the CLI offers.
-DEVICES = ("cpu", "cuda", "auto")
+Device = Literal["cpu", "cuda", "auto"]
+#: The device names a training accepts.
+DEVICES: tuple[str, ...] = ("cpu", "cuda", "auto")
+
+
+def check_device(name: str) -> None:
+    """Refuse a name that is not one of :data:`DEVICES` (an ``InputError``, exit 2)."""
+    if name not in DEVICES:
+        raise InputError(f"must be one of {', '.join(DEVICES)}", field="device", id=name)
 
 
 def resolve_device(name: str) -> torch.device:
@@ -25,17 +33,14 @@ def resolve_device(name: str) -> torch.device:
     Raises
     ------
     planner.model.errors.InputError
-        ``name`` is no torch device, or a cuda device when torch sees no GPU.
+        ``name`` is not one of :data:`DEVICES`, or ``cuda`` when torch sees no GPU.
     """
-    import torch  # here, not at the top: the CLI imports DEVICES and stays light
+    import torch  # here, not at the top: the CLI imports this module and stays light
 
+    check_device(name)
     if name == "auto":
         return torch.device("cuda" if torch.cuda.is_available() else "cpu")
-    try:
-        device = torch.device(name)
-    except RuntimeError as err:
-        raise InputError(f"not a torch device ({err})", field="device", id=name) from None
-    if device.type == "cuda" and not torch.cuda.is_available():
+    if name == "cuda" and not torch.cuda.is_available():
         raise InputError("torch sees no GPU here (--device auto falls back to the CPU)",
                          field="device", id=name)  # fmt: skip
-    return device
+    return torch.device(name)

@@ -285,7 +285,6 @@ def _check(cfg: TrainConfig) -> None:
     if cfg.imitation_steps and not cfg.options.continuous:
         raise InputError("needs continuous actions", field="imitation_steps",
                          id=str(cfg.imitation_steps))  # fmt: skip
-    resolve_device(cfg.device)
 
 
 def _turn_geometry(cfg: TrainConfig) -> tuple[float, float, float, float] | None:
@@ -299,7 +298,7 @@ def _turn_geometry(cfg: TrainConfig) -> tuple[float, float, float, float] | None
     return TurnGeometry.of(cfg.options, speeds.pop()).as_tuple()
 
 
-def _new_model(cfg: TrainConfig, env: VecNormalize, out: Path) -> SharedPPO:
+def _new_model(cfg: TrainConfig, env: VecNormalize, out: Path, device: th.device) -> SharedPPO:
     """A fresh PPO with the shared MAPPO/IPPO policy and ``cfg``'s hyperparameters."""
     return SharedPPO(
         MappoPolicy,
@@ -329,7 +328,7 @@ def _new_model(cfg: TrainConfig, env: VecNormalize, out: Path) -> SharedPPO:
         },
         tensorboard_log=str(out / "tb") if cfg.tensorboard else None,
         seed=cfg.seed,
-        device=cfg.device,
+        device=device,
         verbose=cfg.verbose,
     )
 
@@ -415,6 +414,7 @@ def train(config: TrainConfig) -> TrainResult:
     """
     cfg = config
     _check(cfg)
+    device = resolve_device(cfg.device)
     copies = scenario_copies(cfg.scenario)
     th.set_num_threads(1)
     # torch.distributions checks every distribution's arguments by default: a tenth of a
@@ -424,12 +424,12 @@ def train(config: TrainConfig) -> TrainResult:
     out.mkdir(parents=True, exist_ok=True)
     venv = DroneVecEnv(copies, cfg.options, seed=cfg.seed)
     if cfg.resume:
-        run = resume(out, venv, cfg.device)
+        run = resume(out, venv, device)
         env, model, history = run.env, run.model, run.history
         prior_wall, commands = run.prior_wall_s, run.commands
     else:
         env = VecNormalize(venv, norm_obs=False, norm_reward=True, gamma=cfg.gamma)
-        model = _new_model(cfg, env, out)
+        model = _new_model(cfg, env, out, device)
         history, commands = new_history(), []
         start = time.perf_counter()
         _warm_start(model, cfg, copies, history)

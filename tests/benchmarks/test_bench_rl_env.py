@@ -81,8 +81,9 @@ def test_paired_blocks_alternate_and_share_the_slow_spells() -> None:
     clock = _Clock([1.0, 0.5])  # the host halves its speed every other second
     row = clock.runner("row", 12_000.0)
     ref = clock.runner("ref", 1_000.0)
-    row_rate, ref_rate = _bench().paired(row, ref, seconds=4.0, block=0.5)
-    assert clock.calls[:4] == ["ref", "row", "row", "ref"]
-    assert clock.calls.count("row") == 8 == clock.calls.count("ref")
-    assert row_rate / ref_rate == pytest.approx(12.0)  # each side saw the same spells
+    # Blocks as long as the spells: always mpe2 first would give mpe2 every fast spell and
+    # the row every slow one (a ratio of 6); alternating, each side gets two of each.
+    row_rate, ref_rate = _bench().paired(row, ref, seconds=4.0, block=1.0)
+    assert clock.calls == ["ref", "row", "row", "ref"] * 2
+    assert row_rate / ref_rate == pytest.approx(12.0)
     assert ref_rate == pytest.approx(750.0)

@@ -3,8 +3,8 @@
 :class:`rl.sim.geometry.Obstacles` turns the polygons into the arrays the segment and ray
 kernels read: padded piece vertices, unit edge normals, each piece's extent on its own
 normals, bounding boxes, and the polygons' edges. Built with numpy, that is some forty
-operations on arrays of a few dozen numbers, about 150 us per episode reset on the 2-core
-machine of the docs, most of it per-call overhead. A random layout's obstacles are
+operations on arrays of a few dozen numbers, 120-170 us per episode reset on the 2-core
+machine of the docs (ad-hoc timings), most of it per-call overhead. A random layout's obstacles are
 rectangles, so the common case (every polygon convex) is built here in one call, with the
 arithmetic of the numpy code, operation for operation, and so the same bits
 (``tests/rl/sim/test_tables.py`` compares the two). A polygon that is not convex is cut into
@@ -53,6 +53,18 @@ def _is_convex(flat: np.ndarray, s: int, e: int) -> bool:
     return all_pos or all_neg
 
 
+@njit(cache=True, inline="always")
+def _lo(acc: float, x: float) -> float:
+    """numpy's ``min`` step: on a tie the later value (so also the sign of a zero)."""
+    return acc if acc < x else x
+
+
+@njit(cache=True, inline="always")
+def _hi(acc: float, x: float) -> float:
+    """numpy's ``max`` step: on a tie the later value."""
+    return acc if acc > x else x
+
+
 @njit(cache=True)
 def convex_tables(flat: np.ndarray, offsets: np.ndarray) -> tuple:  # type: ignore[type-arg]
     """The obstacle tables of polygons ``flat[offsets[j]:offsets[j + 1]]``, or nothing.
@@ -76,6 +88,16 @@ def convex_tables(flat: np.ndarray, offsets: np.ndarray) -> tuple:  # type: igno
         z2, z4, z22 = np.zeros((0, 2)), np.zeros((0, 4)), np.zeros((0, 0, 2))
         z0 = np.zeros((0, 0))
         return False, z22, z22, np.zeros((0, 0), np.bool_), z0, z0, z4, z2, z2, z4
+    verts, normals, valid, pmin, pmax, box = _piece_tables(flat, offsets, ends, vmax)
+    edge_start, edge_vec, edge_box = _edge_tables(flat, offsets)
+    return True, verts, normals, valid, pmin, pmax, box, edge_start, edge_vec, edge_box
+
+
+@njit(cache=True)
+def _piece_tables(flat: np.ndarray, offsets: np.ndarray, ends: np.ndarray, vmax: int) -> tuple:  # type: ignore[type-arg]
+    """Padded vertices, unit edge normals (which are real), each piece's extent on its own
+    normals, boxes shrunk by the tolerance: :func:`rl.sim.geometry._piece_tables`."""
+    n_poly = offsets.shape[0] - 1
     verts = np.zeros((n_poly, vmax, 2))
     normals = np.zeros((n_poly, vmax, 2))
     valid = np.zeros((n_poly, vmax), dtype=np.bool_)
@@ -94,27 +116,34 @@ def convex_tables(flat: np.ndarray, offsets: np.ndarray) -> tuple:  # type: igno
                 normals[p, v, 0], normals[p, v, 1] = -ey / length, ex / length
         for a in range(vmax):  # each piece's vertices on each of its own normals
             lo, hi = np.inf, -np.inf
-            if not valid[p, a]:  # no normal, never tested (0.0, as the numpy path)
-                lo, hi = 0.0, 0.0
-            for v in range(vmax if valid[p, a] else 0):
-                x = verts[p, v, 0] * normals[p, a, 0] + verts[p, v, 1] * normals[p, a, 1]
-                lo, hi = min(lo, x), max(hi, x)
+            for v in range(vmax):
+                # einsum adds the products into a zeroed output: 0.0 + ..., so a zero
+                # projection is +0.0 (an axis without a normal gives only zeros)
+                x = 0.0 + verts[p, v, 0] * normals[p, a, 0] + verts[p, v, 1] * normals[p, a, 1]
+                lo, hi = _lo(lo, x), _hi(hi, x)
             pmin[p, a], pmax[p, a] = lo, hi
         lox, loy, hix, hiy = np.inf, np.inf, -np.inf, -np.inf
         for v in range(vmax):
-            lox, hix = min(lox, verts[p, v, 0]), max(hix, verts[p, v, 0])
-            loy, hiy = min(loy, verts[p, v, 1]), max(hiy, verts[p, v, 1])
+            lox, hix = _lo(lox, verts[p, v, 0]), _hi(hix, verts[p, v, 0])
+            loy, hiy = _lo(loy, verts[p, v, 1]), _hi(hiy, verts[p, v, 1])
         box[p, 0], box[p, 1], box[p, 2], box[p, 3] = lox + EPS, loy + EPS, hix - EPS, hiy - EPS
-    n_edges = flat.shape[0]  # every polygon vertex starts one edge (a closing one too)
+    return verts, normals, valid, pmin, pmax, box
+
+
+@njit(cache=True)
+def _edge_tables(flat: np.ndarray, offsets: np.ndarray) -> tuple:  # type: ignore[type-arg]
+    """Each polygon edge's start, vector and box: :func:`rl.sim.geometry._edge_tables`.
+    Every vertex starts one edge, a closing vertex's zero-length one too."""
+    n_edges = flat.shape[0]
     edge_start, edge_vec = np.empty((n_edges, 2)), np.empty((n_edges, 2))
     edge_box = np.empty((n_edges, 4))
-    for j in range(n_poly):
+    for j in range(offsets.shape[0] - 1):
         s, e = offsets[j], offsets[j + 1]
         for v in range(s, e):
             w = v + 1 if v + 1 < e else s
             ax, ay, bx, by = flat[v, 0], flat[v, 1], flat[w, 0], flat[w, 1]
             edge_start[v, 0], edge_start[v, 1] = ax, ay
             edge_vec[v, 0], edge_vec[v, 1] = bx - ax, by - ay
-            edge_box[v, 0], edge_box[v, 1] = min(ax, bx), min(ay, by)
-            edge_box[v, 2], edge_box[v, 3] = max(ax, bx), max(ay, by)
-    return True, verts, normals, valid, pmin, pmax, box, edge_start, edge_vec, edge_box
+            edge_box[v, 0], edge_box[v, 1] = _lo(ax, bx), _lo(ay, by)
+            edge_box[v, 2], edge_box[v, 3] = _hi(ax, bx), _hi(ay, by)
+    return edge_start, edge_vec, edge_box

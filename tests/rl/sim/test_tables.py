@@ -1,5 +1,5 @@
 """The compiled obstacle tables (:mod:`rl.sim.kernels.tables`) against the numpy path they
-replace for convex polygons: the same arrays, byte for byte."""
+replace for convex polygons: the same arrays, byte for byte (signed zeros included)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,14 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from rl.sim.config import PAPER_SCENARIOS, EnvOptions
-from rl.sim.geometry import Obstacles, _edge_tables, _piece_tables, convex_pieces
+from rl.sim.geometry import (
+    Obstacles,
+    _edge_tables,
+    _is_convex,
+    _piece_tables,
+    _same_point,
+    convex_pieces,
+)
 from rl.sim.kernels.tables import convex_tables
 from rl.sim.world import make_layout
 
@@ -55,14 +62,51 @@ def convex_polygon(draw: st.DrawFn) -> np.ndarray:
     return np.ascontiguousarray(poly)
 
 
+#: Coordinates where signed zeros and exact ties happen: the origin, -0.0, whole numbers.
+GRID = st.sampled_from([0.0, -0.0, 1.0, -1.0, 0.5, 2.0, -2.0])
+
+
+@st.composite
+def grid_rectangle(draw: st.DrawFn) -> np.ndarray:
+    """An axis-aligned rectangle with corners on :data:`GRID` (maybe closed), each zero
+    coordinate of each corner given its own sign: ties of -0.0 and +0.0."""
+    x0, x1 = sorted({draw(GRID), draw(GRID)} | {3.0})[:2]
+    y0, y1 = sorted({draw(GRID), draw(GRID)} | {3.0})[:2]
+    poly = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]])
+    signs = np.array(draw(st.lists(st.sampled_from([1.0, -1.0]), min_size=8, max_size=8)))
+    poly = np.where(poly == 0.0, signs.reshape(4, 2) * 0.0, poly)
+    return np.vstack([poly, poly[:1]]) if draw(st.booleans()) else poly
+
+
 @settings(max_examples=300, deadline=None)
-@given(st.lists(convex_polygon(), min_size=1, max_size=6))
+@given(st.lists(convex_polygon() | grid_rectangle(), min_size=1, max_size=6))
 def test_convex_tables_are_the_numpy_tables(polygons: list[np.ndarray]) -> None:
-    _, concave = convex_pieces(polygons)
+    pieces, concave = convex_pieces(polygons)
     assume(not any(concave))  # a circle's points can make a nearly straight turn wrong
     built, tables = _kernel_tables(polygons)
-    assert built
-    _assert_same_bytes(tables, _numpy_tables(polygons))
+    assert built == all(len(p) >= 3 for p in pieces)  # fewer: the numpy path's case
+    if built:
+        _assert_same_bytes(tables, _numpy_tables(polygons))
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    st.lists(
+        st.lists(st.tuples(GRID, GRID), min_size=1, max_size=7).map(np.array),
+        min_size=1,
+        max_size=4,
+    )
+)
+def test_the_kernel_builds_exactly_when_every_piece_is_a_convex_polygon(
+    polygons: list[np.ndarray],
+) -> None:
+    """The kernel's closing-vertex and convexity rules are the Python path's."""
+    expected = True
+    for poly in polygons:
+        piece = poly[:-1] if len(poly) > 1 and _same_point(list(poly[0]), list(poly[-1])) else poly
+        expected = expected and len(piece) >= 3 and _is_convex(piece)
+    built, _ = _kernel_tables(polygons)
+    assert built == expected
 
 
 def test_random_layouts_get_the_numpy_tables() -> None:

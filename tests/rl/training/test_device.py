@@ -6,7 +6,7 @@ import pytest
 import torch
 
 from planner.model.errors import InputError
-from rl.training.device import resolve_device
+from rl.training.device import check_device, resolve_device
 
 
 @pytest.mark.parametrize("gpu", [True, False])
@@ -19,16 +19,16 @@ def test_auto_takes_the_gpu_when_torch_sees_one(gpu: bool, monkeypatch: pytest.M
 def test_cuda_by_name_needs_a_gpu(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(torch.cuda, "is_available", lambda: True)
     assert resolve_device("cuda") == torch.device("cuda")
-    assert resolve_device("cuda:1") == torch.device("cuda", 1)
     monkeypatch.setattr(torch.cuda, "is_available", lambda: False)
-    for name in ("cuda", "cuda:0"):
-        with pytest.raises(InputError) as err:
-            resolve_device(name)
-        assert err.value.field == "device" and err.value.id == name
-        assert "--device auto" in str(err.value)
-
-
-def test_a_name_torch_does_not_know_is_an_input_error() -> None:
     with pytest.raises(InputError) as err:
-        resolve_device("not-a-device")
-    assert err.value.field == "device" and err.value.id == "not-a-device"
+        resolve_device("cuda")
+    assert err.value.field == "device" and err.value.id == "cuda"
+    assert "--device auto" in str(err.value)
+
+
+@pytest.mark.parametrize("name", ["not-a-device", "cuda:1", "mps", "CPU"])
+def test_any_other_name_is_an_input_error(name: str) -> None:
+    for check in (check_device, resolve_device):
+        with pytest.raises(InputError) as err:
+            check(name)
+        assert err.value.field == "device" and err.value.id == name
