@@ -35,28 +35,6 @@ def _next(k: int) -> np.ndarray:
     return out
 
 
-def _is_convex(poly: np.ndarray) -> bool:
-    """Whether every turn around ``poly`` has one sign (collinear turns ignored).
-
-    Plain floats: the polygons have a handful of vertices, and numpy's per-call overhead
-    made this the largest part of an episode reset. The arithmetic is the same (edge
-    vectors, then their cross products), so the answer is too.
-    """
-    pts = poly.tolist()
-    k = len(pts)
-    d = [(pts[(i + 1) % k][0] - pts[i][0], pts[(i + 1) % k][1] - pts[i][1]) for i in range(k)]
-    cross = [d[i][0] * d[(i + 1) % k][1] - d[i][1] * d[(i + 1) % k][0] for i in range(k)]
-    cross = [c for c in cross if abs(c) > 1e-12]
-    return all(c > 0 for c in cross) or all(c < 0 for c in cross)
-
-
-def _same_point(a: list[float], b: list[float]) -> bool:
-    """``np.allclose(a, b)`` for two points, in plain floats (the same arithmetic, without
-    numpy's per-call overhead, which a reset paid once per obstacle)."""
-    (ax, ay), (bx, by) = a, b
-    return abs(ax - bx) <= 1e-8 + 1e-5 * abs(bx) and abs(ay - by) <= 1e-8 + 1e-5 * abs(by)
-
-
 def convex_pieces(
     polygons: Sequence[Sequence[Point]],
 ) -> tuple[list[np.ndarray], list[bool]]:
@@ -65,10 +43,10 @@ def convex_pieces(
     pieces: list[np.ndarray] = []
     concave: list[bool] = []
     for poly in polygons:
-        arr = np.asarray(poly, dtype=float).reshape(-1, 2)
-        if len(arr) > 1 and _same_point(arr[0].tolist(), arr[-1].tolist()):
-            arr = arr[:-1]
-        convex = _is_convex(arr)
+        arr = np.ascontiguousarray(poly, dtype=float).reshape(-1, 2)
+        # the closing-vertex and convexity rules of the compiled path, called, not copied
+        arr = arr[: kernels_tables.piece_end(arr, 0, len(arr))]
+        convex = bool(kernels_tables.is_convex(arr, 0, len(arr)))
         concave.append(not convex)
         if convex:
             pieces.append(arr)

@@ -26,9 +26,10 @@ drop_stale_caches()
 
 
 @njit(cache=True, inline="always")
-def _piece_end(flat: np.ndarray, s: int, e: int) -> int:
+def piece_end(flat: np.ndarray, s: int, e: int) -> int:
     """End of polygon ``flat[s:e]`` as a piece: its last vertex dropped when it closes the
-    polygon (``np.allclose`` to the first, as :func:`rl.sim.geometry._same_point`)."""
+    polygon (``np.allclose`` to the first, in plain floats). The one rule for both paths:
+    :func:`rl.sim.geometry.convex_pieces` calls it too."""
     if e - s > 1:
         ax, ay, bx, by = flat[s, 0], flat[s, 1], flat[e - 1, 0], flat[e - 1, 1]
         if abs(ax - bx) <= 1e-8 + 1e-5 * abs(bx) and abs(ay - by) <= 1e-8 + 1e-5 * abs(by):
@@ -37,9 +38,9 @@ def _piece_end(flat: np.ndarray, s: int, e: int) -> int:
 
 
 @njit(cache=True, inline="always")
-def _is_convex(flat: np.ndarray, s: int, e: int) -> bool:
-    """:func:`rl.sim.geometry._is_convex` of ``flat[s:e]``: every turn of one sign, turns
-    within 1e-12 ignored."""
+def is_convex(flat: np.ndarray, s: int, e: int) -> bool:
+    """Whether every turn around polygon ``flat[s:e]`` has one sign (turns within 1e-12,
+    collinear ones, ignored); :func:`rl.sim.geometry.convex_pieces` calls it too."""
     k = e - s
     all_pos, all_neg = True, True
     for i in range(k):
@@ -80,10 +81,10 @@ def convex_tables(flat: np.ndarray, offsets: np.ndarray) -> tuple:  # type: igno
     ok = n_poly > 0
     for j in range(n_poly):
         s = offsets[j]
-        ends[j] = _piece_end(flat, s, offsets[j + 1])
+        ends[j] = piece_end(flat, s, offsets[j + 1])
         k = ends[j] - s
         vmax = max(vmax, k)
-        ok = ok and k >= 3 and _is_convex(flat, s, ends[j])
+        ok = ok and k >= 3 and is_convex(flat, s, ends[j])
     if not ok:
         z2, z4, z22 = np.zeros((0, 2)), np.zeros((0, 4)), np.zeros((0, 0, 2))
         z0 = np.zeros((0, 0))

@@ -8,14 +8,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from rl.sim.config import PAPER_SCENARIOS, EnvOptions
-from rl.sim.geometry import (
-    Obstacles,
-    _edge_tables,
-    _is_convex,
-    _piece_tables,
-    _same_point,
-    convex_pieces,
-)
+from rl.sim.geometry import Obstacles, _edge_tables, _piece_tables, convex_pieces
 from rl.sim.kernels.tables import convex_tables
 from rl.sim.world import make_layout
 
@@ -100,13 +93,25 @@ def test_convex_tables_are_the_numpy_tables(polygons: list[np.ndarray]) -> None:
 def test_the_kernel_builds_exactly_when_every_piece_is_a_convex_polygon(
     polygons: list[np.ndarray],
 ) -> None:
-    """The kernel's closing-vertex and convexity rules are the Python path's."""
+    """The rules as they read: a last vertex ``np.allclose`` to the first closes the polygon
+    and is dropped; a piece of three or more vertices is convex when all its turns larger
+    than 1e-12 have one sign."""
     expected = True
     for poly in polygons:
-        piece = poly[:-1] if len(poly) > 1 and _same_point(list(poly[0]), list(poly[-1])) else poly
-        expected = expected and len(piece) >= 3 and _is_convex(piece)
+        piece = poly[:-1] if len(poly) > 1 and np.allclose(poly[0], poly[-1]) else poly
+        expected = expected and len(piece) >= 3 and _turns_of_one_sign(piece)
     built, _ = _kernel_tables(polygons)
     assert built == expected
+
+
+def _turns_of_one_sign(poly: np.ndarray) -> bool:
+    edges = np.roll(poly, -1, axis=0) - poly
+    turns = (
+        edges[:, 0] * np.roll(edges, -1, axis=0)[:, 1]
+        - edges[:, 1] * np.roll(edges, -1, axis=0)[:, 0]
+    )
+    turns = turns[np.abs(turns) > 1e-12]
+    return bool((turns > 0).all() or (turns < 0).all())
 
 
 def test_random_layouts_get_the_numpy_tables() -> None:
